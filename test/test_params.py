@@ -1,0 +1,82 @@
+"""Parameter files: ROS 2 layout, validation errors that name file, key and range."""
+from dataclasses import dataclass
+
+import pytest
+
+from arena_sim.errors import ConfigError
+from arena_sim.params import from_mapping, load_params, param
+from arena_sim.types import RobotParams
+
+
+@dataclass(frozen=True)
+class Demo:
+    gain: float = param(1.0, 0.0, 10.0)
+    count: int = param(3, 1, 5)
+    mode: str = param("a", choices=("a", "b"))
+    flag: bool = param(False)
+    pair: tuple[float, float] = param((0.2, 0.3), 0.0, 1.0)
+
+
+def write(tmp_path, text):
+    p = tmp_path / "p.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_robot_defaults_match_the_issue():
+    r = RobotParams.load()
+    assert (r.radius, r.v_min, r.v_max, r.w_max) == (0.3, 0.0, 0.3, 2.7)
+    assert (r.acc_v, r.acc_w, r.control_dt, r.lidar_beams, r.lidar_range_max) == (2.5, 3.2, 0.1, 360, 3.5)
+    assert r.dt_ns == 100_000_000
+
+
+def test_load_and_convert(tmp_path):
+    p = write(tmp_path, "demo:\n  ros__parameters:\n    gain: 2\n    pair: [0.1, 0.5]\n")
+    d = load_params(Demo, p, "demo")
+    assert d.gain == 2.0 and isinstance(d.gain, float) and d.pair == (0.1, 0.5) and d.count == 3
+
+
+def test_overrides_are_validated(tmp_path):
+    p = write(tmp_path, "demo:\n  ros__parameters: {}\n")
+    assert load_params(Demo, p, "demo", {"mode": "b"}).mode == "b"
+    with pytest.raises(ConfigError, match="mode"):
+        load_params(Demo, p, "demo", {"mode": "c"})
+
+
+@pytest.mark.parametrize("mapping, words", [
+    ({"gian": 1.0}, ["unknown key 'gian'", "gain"]),
+    ({"gain": 11.0}, ["'gain'", "out of range [0.0, 10.0]"]),
+    ({"gain": "x"}, ["'gain'", "float"]),
+    ({"count": 2.5}, ["'count'", "int"]),
+    ({"count": True}, ["'count'", "int"]),
+    ({"flag": 1}, ["'flag'", "bool"]),
+    ({"pair": [0.1]}, ["'pair'"]),
+    ({"pair": [0.1, 2.0]}, ["'pair'", "out of range"]),
+])
+def test_bad_values_name_the_key(mapping, words):
+    with pytest.raises(ConfigError) as e:
+        from_mapping(Demo, mapping, "file.yaml")
+    msg = str(e.value)
+    assert msg.startswith("file.yaml:")
+    for w in words:
+        assert w in msg
+
+
+@pytest.mark.parametrize("text, words", [
+    ("demo: [1, 2\n", ["not valid YAML"]),
+    ("other:\n  ros__parameters: {}\n", ["'demo'"]),
+    ("demo:\n  gain: 1\n", ["ros__parameters"]),
+    ("- 1\n- 2\n", ["'demo'"]),
+])
+def test_bad_files(tmp_path, text, words):
+    p = write(tmp_path, text)
+    with pytest.raises(ConfigError) as e:
+        load_params(Demo, p, "demo")
+    assert str(p) in str(e.value)
+    for w in words:
+        assert w in str(e.value)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(ConfigError, match="not found"):
+        load_params(Demo, tmp_path / "nope.yaml", "demo")
