@@ -1,0 +1,154 @@
+"""The ARENA actor-critic: two fully connected layers, a GRU memory, Gaussian policy and value heads.
+
+Input is one observation vector per world, in physical units (see arena_planners.drl.observation):
+``[scan_0 .. scan_{S-1} (m, clipped to range_max), subgoal distance (m), subgoal angle (rad, robot
+frame)]``. The network normalises it itself (scan / range_max, log1p distance, sin/cos angle) so a
+saved model carries everything needed to act. The policy is a diagonal Gaussian over the
+*normalised* action in [-1, 1]^2 (v and w are scaled at the environment boundary); its mean is the
+deterministic action used at deployment.
+
+Models are saved as a plain dict of tensors and numbers (``save_model``) and loaded with
+``torch.load(..., weights_only=True)`` (``load_model``), so a checkpoint can never run code.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from arena_sim.errors import ConfigError
+
+MODEL_FORMAT = "arena.drl/1"
+
+
+@dataclass(frozen=True)
+class NetworkConfig:
+    """Shape of the network; stored inside every model file."""
+
+    scan_size: int = 344  # downsampled beams S
+    range_max: float = 3.5  # m, scan normalisation
+    fc_size: int = 256  # width of the two fully connected layers
+    memory_size: int = 128  # GRU hidden size
+    log_std_init: float = -0.5  # initial log std of the normalised action
+
+    @property
+    def obs_size(self) -> int:
+        return self.scan_size + 2
+
+
+def _layer(layer: nn.Linear, std: float = math.sqrt(2.0)) -> nn.Linear:
+    # Orthogonal init as in CleanRL / the PPO implementation details.
+    nn.init.orthogonal_(layer.weight, std)
+    nn.init.constant_(layer.bias, 0.0)
+    return layer
+
+
+class ActorCritic(nn.Module):
+    """FC -> FC -> GRU -> (policy mean, value); a state-independent log std."""
+
+    def __init__(self, config: NetworkConfig = NetworkConfig()):
+        super().__init__()
+        self.config = config
+        s, f, m = config.scan_size, config.fc_size, config.memory_size
+        self.body = nn.Sequential(_layer(nn.Linear(s + 3, f)), nn.ReLU(), _layer(nn.Linear(f, f)), nn.ReLU())
+        self.memory = nn.GRU(f, m)
+        for name, p in self.memory.named_parameters():
+            if "weight" in name:
+                nn.init.orthogonal_(p, 1.0)
+            else:
+                nn.init.constant_(p, 0.0)
+        self.actor_mean = _layer(nn.Linear(m, 2), 0.01)
+        self.actor_log_std = nn.Parameter(torch.full((2,), float(config.log_std_init)))
+        self.critic = _layer(nn.Linear(m, 1), 1.0)
+
+    # -- features ------------------------------------------------------------------------------
+    def features(self, obs: torch.Tensor) -> torch.Tensor:
+        """(..., S + 2) physical observation -> (..., S + 3) normalised network input."""
+        s = self.config.scan_size
+        scan = obs[..., :s] / self.config.range_max
+        dist = torch.log1p(obs[..., s:s + 1].clamp(min=0.0))
+        ang = obs[..., s + 1:s + 2]
+        return torch.cat([scan, dist, torch.sin(ang), torch.cos(ang)], dim=-1)
+
+    def initial_state(self, n: int) -> torch.Tensor:
+        """Zero GRU state for ``n`` worlds, shape (n, memory_size)."""
+        return torch.zeros(n, self.config.memory_size)
+
+    # -- recurrent passes ----------------------------------------------------------------------
+    def sequence(self, obs: torch.Tensor, h0: torch.Tensor, starts: torch.Tensor):
+        """Run T steps for B worlds.
+
+        obs (T, B, S+2); h0 (B, H) state before step 0; starts (T, B) bool, True where an episode
+        begins at that step (its state is zeroed first). Returns mean (T, B, 2), value (T, B),
+        and the state after the last step (B, H).
+        """
+        x = self.body(self.features(obs))
+        keep = (~starts).to(x.dtype).unsqueeze(-1)  # (T, B, 1)
+        # The GRU runs fused between the steps where some episode restarts; at such a step the
+        # restarting worlds' state is zeroed. Same result as a per-step loop, far fewer calls.
+        cuts = torch.nonzero(starts.any(dim=1)).flatten().tolist()
+        bounds = sorted(set([0] + cuts + [x.shape[0]]))
+        h = h0.unsqueeze(0)
+        outs = []
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            h = h * keep[a].unsqueeze(0)
+            out, h = self.memory(x[a:b], h)
+            outs.append(out)
+        y = torch.cat(outs, dim=0)
+        return self.actor_mean(y), self.critic(y).squeeze(-1), h.squeeze(0)
+
+    def step(self, obs: torch.Tensor, h: torch.Tensor, starts: torch.Tensor):
+        """One step for N worlds: obs (N, S+2), h (N, H), starts (N,) -> mean (N, 2), value (N,), h'."""
+        mean, value, h = self.sequence(obs.unsqueeze(0), h, starts.unsqueeze(0))
+        return mean[0], value[0], h
+
+    def distribution(self, mean: torch.Tensor) -> torch.distributions.Normal:
+        return torch.distributions.Normal(mean, self.actor_log_std.exp().expand_as(mean))
+
+
+# -- model files ---------------------------------------------------------------------------------
+def save_model(path: str | Path, net: ActorCritic, meta: dict | None = None) -> None:
+    """Write the weights and the network config (plain types only) to ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    torch.save(model_dict(net, meta), path)
+
+
+def load_model(path: str | Path) -> tuple[ActorCritic, dict]:
+    """Load a model file written by ``save_model`` (or a training checkpoint).
+
+    Returns (network in eval mode, meta). Raises ConfigError on a missing, unreadable or foreign
+    file, naming the path.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: DRL model file not found")
+    try:
+        data = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as e:  # noqa: BLE001 - any unpickling failure is a bad file for the user
+        raise ConfigError(f"{path}: not a loadable DRL model ({type(e).__name__}: {str(e).splitlines()[0][:120]})") from None
+    if isinstance(data, dict) and "model" in data and isinstance(data["model"], dict):
+        data = data["model"]  # a training checkpoint holds the model under "model"
+    if not isinstance(data, dict) or data.get("format") != MODEL_FORMAT:
+        raise ConfigError(f"{path}: not a DRL model file (expected format '{MODEL_FORMAT}')")
+    try:
+        net = ActorCritic(NetworkConfig(**data["config"]))
+        net.load_state_dict(data["state_dict"])
+    except (TypeError, KeyError, RuntimeError) as e:
+        raise ConfigError(f"{path}: DRL model does not match the network ({str(e).splitlines()[0][:120]})") from None
+    net.eval()
+    return net, dict(data.get("meta", {}))
+
+
+def model_dict(net: ActorCritic, meta: dict | None = None) -> dict:
+    """The dict ``save_model`` writes, for embedding in a training checkpoint."""
+    return {"format": MODEL_FORMAT, "config": asdict(net.config), "meta": dict(meta or {}),
+            "state_dict": {k: v.detach().clone() for k, v in net.state_dict().items()}}
+
+
+def to_tensor(x: np.ndarray) -> torch.Tensor:
+    return torch.as_tensor(np.asarray(x, dtype=np.float32))

@@ -1,0 +1,84 @@
+"""Random training worlds (the paper: walls and static obstacles spawned randomly each episode).
+
+A world is a walled square of ``size`` metres at ``resolution`` m/cell (every world of a batch has
+the same grid shape) with a random number of interior walls and static boxes:
+- walls are axis-aligned, ``wall_thickness`` thick, start from the border or float freely, and
+  with probability ``door_probability`` have a doorway cut into them, so the worlds hold rooms,
+  corridors and doors like the office map without being it;
+- boxes are axis-aligned rectangles (desks, cabinets).
+The evaluation maps (office, empty) are never used for training. Dynamic obstacles are added by
+the scenario (random motion), not here.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from arena_sim.params import param
+from arena_sim.world import World
+
+
+@dataclass(frozen=True)
+class WorldParams:
+    size: float = param(12.0, 3.0, 100.0, help="side of the square training world [m]")
+    resolution: float = param(0.05, 0.01, 1.0, help="grid resolution [m/cell] (the evaluation maps use 0.05)")
+    border: float = param(0.15, 0.0, 2.0, help="thickness of the outer wall [m]")
+    walls_min: int = param(0, 0, 100, help="fewest interior walls per world")
+    walls_max: int = param(5, 0, 100, help="most interior walls per world")
+    wall_length: tuple[float, float] = param((2.0, 7.0), 0.1, 100.0, help="interior wall length range [m]")
+    wall_thickness: float = param(0.15, 0.05, 2.0, help="interior wall thickness [m]")
+    door_probability: float = param(0.6, 0.0, 1.0, help="chance that a wall has a doorway")
+    door_width: tuple[float, float] = param((1.2, 2.0), 0.1, 100.0, help="doorway width range [m]")
+    box_size: tuple[float, float] = param((0.3, 1.2), 0.05, 100.0, help="static box side range [m]")
+
+    def __post_init__(self):
+        for name in ("wall_length", "door_width", "box_size"):
+            lo, hi = getattr(self, name)
+            if lo > hi:
+                raise ValueError(f"key '{name}' = [{lo}, {hi}] must be [low, high] with low <= high")
+        if self.walls_min > self.walls_max:
+            raise ValueError(f"walls_min ({self.walls_min}) must be <= walls_max ({self.walls_max})")
+
+
+def random_world(p: WorldParams, rng: np.random.Generator, boxes: int = 0, walls: int | None = None,
+                 name: str = "training") -> World:
+    """Draw one world. ``walls`` overrides the drawn number of interior walls."""
+    n = int(round(p.size / p.resolution))
+    occ = np.zeros((n, n), dtype=bool)
+
+    def cells(v: float) -> int:
+        return int(round(v / p.resolution))
+
+    def mark(x0: float, y0: float, x1: float, y1: float, value: bool = True) -> None:
+        i0, i1 = sorted((cells(x0), cells(x1)))
+        j0, j1 = sorted((cells(y0), cells(y1)))
+        occ[max(j0, 0):min(max(j1, j0 + 1), n), max(i0, 0):min(max(i1, i0 + 1), n)] = value
+
+    size, t = p.size, p.wall_thickness
+    if p.border > 0:
+        for box in ((0, 0, size, p.border), (0, size - p.border, size, size),
+                    (0, 0, p.border, size), (size - p.border, 0, size, size)):
+            mark(*box)
+    n_walls = int(rng.integers(p.walls_min, p.walls_max + 1)) if walls is None else int(walls)
+    for _ in range(n_walls):
+        length = rng.uniform(*p.wall_length)
+        across = rng.uniform(1.5, size - 1.5)  # keep a robot-wide gap to parallel border walls
+        if rng.random() < 0.5:  # from a border wall, like a room divider
+            a0 = 0.0 if rng.random() < 0.5 else size - length
+        else:
+            a0 = rng.uniform(0.0, max(size - length, 0.0))
+        a1 = min(a0 + length, size)
+        horizontal = rng.random() < 0.5
+        seg = (a0, across - t / 2, a1, across + t / 2)
+        mark(*(seg if horizontal else (seg[1], seg[0], seg[3], seg[2])))
+        if rng.random() < p.door_probability and a1 - a0 > p.door_width[0] + 0.5:
+            w = min(rng.uniform(*p.door_width), a1 - a0 - 0.5)
+            d0 = rng.uniform(a0 + 0.25, a1 - 0.25 - w)
+            gap = (d0, across - t, d0 + w, across + t)
+            mark(*(gap if horizontal else (gap[1], gap[0], gap[3], gap[2])), value=False)
+    for _ in range(int(boxes)):
+        w, h = rng.uniform(*p.box_size, size=2)
+        x, y = rng.uniform(p.border, size - p.border - max(w, h), size=2)
+        mark(x, y, x + w, y + h)
+    return World(occupied=occ, resolution=p.resolution, origin=(0.0, 0.0), name=name, source=f"<{name}>")
