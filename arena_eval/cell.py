@@ -1,0 +1,96 @@
+"""One cell of an evaluation (planner x map x obstacles x speed): build its cores, run episodes.
+
+Both headless runners (``arena_eval.run``, ``arena_eval.suite``) go through ``CellRunner``:
+the same parameter files as the ROS nodes (params/robot.yaml, simulator.yaml,
+global_planner.yaml, waypoint.yaml, <planner>.yaml), the same scenario resolution, the same
+episode seeds (arena_eval.seeds). An episode's result depends only on its seed, not on the
+episodes run before it in the same process, so resumed and parallel runs give the same rows.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from arena_eval.episode import run_episode
+from arena_eval.metrics import EpisodeCollector, EpisodeRecord
+from arena_eval.results import CellKey
+from arena_eval.seeds import episode_seed
+from arena_sim.params import PARAMS_DIR, load_params
+from arena_sim.types import RobotParams
+
+WAYPOINT_MODES = ("spatial_horizon", "subsample")
+
+
+@dataclass(frozen=True)
+class CellSpec:
+    """What one cell runs. ``cell_index`` is the scenario's position in the suite grid
+    (maps x obstacles x speeds; planners share it, so they meet the same episodes)."""
+
+    planner: str
+    map: str  # shipped map name or map_server YAML path
+    obstacles: int
+    speed: float  # obstacle speed, m/s
+    seed: int  # suite seed
+    cell_index: int = 0
+    scenario: str | None = None  # explicit scenario YAML (wins over obstacles/speed's shipped one)
+    waypoint_mode: str | None = None  # None: as in params/waypoint.yaml
+    codec_roundtrip: bool = True
+
+    @property
+    def key(self) -> CellKey:
+        return CellKey(self.planner, self.map, int(self.obstacles), float(self.speed), int(self.seed))
+
+
+class CellRunner:
+    """The cores of one cell, built once and reset per episode.
+
+    Raises ``ArenaError`` (one line) for an unknown map or planner, a bad scenario or a bad
+    parameter file.
+    """
+
+    def __init__(self, spec: CellSpec):
+        from arena_planners.astar import AStarParams, AStarPlanner
+        from arena_planners.base import make_planner
+        from arena_sim.scenario import resolve_scenario
+        from arena_sim.simulation import SimParams, Simulation
+        from arena_waypoint.waypoint import WaypointGenerator, WaypointParams
+
+        self.spec = spec
+        robot = RobotParams.load()
+        # The planner first: an unknown name fails before the (slower) map and scenario load.
+        self.local_planner = make_planner(spec.planner, robot)
+        self.world, self.scenario = resolve_scenario(spec.map, scenario=spec.scenario,
+                                                     obstacles=spec.obstacles, speed=spec.speed)
+        sim_params = load_params(SimParams, PARAMS_DIR / "simulator.yaml", "simulator")
+        self.sim = Simulation(self.world, self.scenario, robot, sim_params)
+        overrides = {"mode": spec.waypoint_mode} if spec.waypoint_mode else None
+        self.waypoint = WaypointGenerator(load_params(WaypointParams, PARAMS_DIR / "waypoint.yaml",
+                                                      "waypoint_generator", overrides))
+        self.global_planner = AStarPlanner(robot, load_params(AStarParams, PARAMS_DIR / "global_planner.yaml",
+                                                               "global_planner"))
+
+    def run(self, episode: int) -> EpisodeRecord:
+        """Run episode ``episode`` of this cell and return its record."""
+        seed = episode_seed(self.spec.seed, self.spec.cell_index, episode)
+        events = run_episode(self.sim, self.waypoint, self.global_planner, self.local_planner, seed, episode,
+                             codec_roundtrip=self.spec.codec_roundtrip, world=self.world)
+        collector = EpisodeCollector()
+        records = list(collector.consume(events))
+        if collector.errors or len(records) != 1:
+            # Our own simulator broke the event contract: a bug, not bad user input.
+            raise RuntimeError(f"episode {episode} of {self.spec.key.slug}: {collector.errors} malformed "
+                               f"events, {len(records)} episode_end events")
+        return records[0]
+
+
+# --- worker processes (arena_eval.suite --jobs N) ---------------------------------------
+_cached: tuple[CellSpec, CellRunner] | None = None
+
+
+def run_one(task: tuple[CellSpec, int]) -> tuple[CellSpec, EpisodeRecord]:
+    """Run one episode in a worker process, reusing the last cell's cores (tasks come cell by cell)."""
+    global _cached
+    spec, episode = task
+    if _cached is None or _cached[0] != spec:
+        _cached = None  # free the old cell before building the new one
+        _cached = (spec, CellRunner(spec))
+    return spec, _cached[1].run(episode)

@@ -1,0 +1,35 @@
+"""What every arena_eval command line shares: one-line errors, exit codes, the progress bar."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+EXIT_USAGE = 2  # bad input (ArenaError, bad arguments): one line on stderr
+EXIT_INTERRUPTED = 130  # Ctrl-C, as a shell reports SIGINT
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, but a bad argument is one line (``error: ...``) and exit 2, like an ArenaError."""
+
+    def error(self, message):  # noqa: D401 - argparse's hook
+        print(f"error: {message} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE)
+
+
+def fail(message: str) -> int:
+    print(f"error: {message}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def interrupted(out_dir, finished: int) -> int:
+    if out_dir is None:
+        print("\ninterrupted (no --out given, nothing was kept)", file=sys.stderr)
+    else:
+        print(f"\ninterrupted: {finished} finished episodes are in {out_dir}/episodes.csv; "
+              f"rerun the same command with --resume to continue", file=sys.stderr)
+    return EXIT_INTERRUPTED
+
+
+def progress(total: int, initial: int, desc: str):
+    from tqdm import tqdm
+    return tqdm(total=total, initial=initial, desc=desc, unit="ep", dynamic_ncols=True, file=sys.stderr)

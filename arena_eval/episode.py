@@ -1,0 +1,125 @@
+"""One headless episode: the cores of the ROS graph called in one process, in its step order.
+
+Per observation t_k, exactly as the lockstep graph does it (ARCHITECTURE.md, contracts):
+1. the simulator's observation passes the codec round trip (what /odom, /scan, /goal_pose
+   deliver: float32 scan, yaw -> quaternion -> yaw);
+2. waypoint step: ``reason = waypoint.needs_plan(pose, t_k)``; if set, the global planner
+   plans from start = pose(t_k) (as the GetPlan request carries it) with scan(t_k), the plan
+   crosses the wire (nav_msgs/Path) and ``waypoint.set_plan(path, t_k)``; every replan but
+   the initial one emits a ``replan`` event; then ``subgoal, local_plan = waypoint.update``;
+   an unreachable goal keeps the old plan, or without one sends subgoal = goal and
+   local_plan = [pose, goal];
+3. the local planner computes (v, w) from the observation it would assemble from /odom,
+   /scan, /goal_pose, /subgoal, /local_plan (and /obstacles if it needs ground truth);
+4. the command crosses the wire (/cmd_vel) and the simulator steps.
+A terminal observation (goal, timeout) awaits no command.
+"""
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import numpy as np
+
+from arena_eval.metrics import EVENT_SCHEMA
+from arena_sim.errors import PlanningError
+
+class _NoCodec:
+    """Round trips that change nothing (``codec_roundtrip=False``: faster, not wire-exact)."""
+
+    @staticmethod
+    def roundtrip_observation(obs):
+        return obs
+
+    @staticmethod
+    def roundtrip_command(v, w, stamp):
+        return float(v), float(w)
+
+    @staticmethod
+    def roundtrip_plan(path, stamp=0):
+        return np.asarray(path, dtype=float)
+
+    @staticmethod
+    def roundtrip_pose(pose, stamp=0):
+        return np.asarray(pose, dtype=float)
+
+    @staticmethod
+    def roundtrip_obstacles(obstacles, stamp=0):
+        return np.asarray(obstacles, dtype=float)
+
+
+def _codec(roundtrip: bool):
+    if not roundtrip:
+        return _NoCodec
+    from arena_sim import codec  # imports rclpy's message types: only when asked for
+    return codec
+
+
+def replan_event(episode: int, stamp: int, reason: str) -> dict:
+    """The ``replan`` event the waypoint side emits (arena.event/1)."""
+    return {"schema": EVENT_SCHEMA, "type": "replan", "episode": int(episode), "stamp": int(stamp),
+            "reason": reason}
+
+
+def waypoint_step(obs, waypoint, global_planner, world, codec, episode: int) -> tuple[np.ndarray, np.ndarray, list]:
+    """The intermediate planner's answer to observation ``obs`` (already round-tripped).
+
+    Returns (subgoal (2,), local_plan (N, 2), events) in the map frame.
+    """
+    events = []
+    stamp = obs.stamp
+    reason = waypoint.needs_plan(obs.pose, stamp)
+    if reason:
+        # GetPlan: the request's start pose and the planner's scan(t_k), both as received.
+        start = codec.roundtrip_pose(obs.pose, stamp)
+        scan_points = obs.replace(pose=np.asarray(start, dtype=float)).scan_points()
+        try:
+            path = global_planner.plan(world, start[:2], obs.goal, scan_points)
+        except PlanningError:
+            path = None  # keep the old plan, if any
+        if path is not None:
+            waypoint.set_plan(codec.roundtrip_plan(path, stamp), stamp)
+        if reason != "initial":
+            events.append(replan_event(episode, stamp, reason))
+        if path is None and reason == "initial":
+            # Never had a plan: head straight for the goal until a plan succeeds.
+            goal = np.asarray(obs.goal, dtype=float)
+            return goal.copy(), np.stack([np.asarray(obs.pose[:2], dtype=float), goal]), events
+    subgoal, local_plan = waypoint.update(obs.pose, stamp)
+    return np.asarray(subgoal, dtype=float), np.asarray(local_plan, dtype=float), events
+
+
+def run_episode(sim, waypoint, global_planner, local_planner, seed, episode: int,
+                codec_roundtrip: bool = True, world=None,
+                on_step: Callable[[Any], None] | None = None) -> list[dict]:
+    """Run one episode to its end; return all its events in order (episode_start ... episode_end).
+
+    ``sim`` is an ``arena_sim.simulation.Simulation``; ``seed`` an int or SeedSequence (see
+    arena_eval.seeds); ``world`` defaults to ``sim.world`` (the map the global planner
+    sees). ``on_step(obs)`` is called with each observation the local planner gets.
+    """
+    codec = _codec(codec_roundtrip)
+    world = world if world is not None else sim.world
+    sim_obs, events = sim.reset(seed, episode)
+    events = list(events)
+    local_planner.reset()
+    waypoint.reset(np.asarray(sim_obs.goal, dtype=float))
+    needs_obstacles = bool(getattr(local_planner, "needs_obstacles", False))
+    while not sim.done:
+        t = sim_obs.stamp
+        obs = codec.roundtrip_observation(sim_obs.replace(subgoal=None, local_plan=None, obstacles=None))
+        subgoal, local_plan, wp_events = waypoint_step(obs, waypoint, global_planner, world, codec, episode)
+        events.extend(wp_events)
+        # What the local-planner node assembles from its topics for stamp t_k: the same
+        # /odom, /scan, /goal_pose plus /subgoal, /local_plan (and /obstacles) as received.
+        obstacles = None
+        if needs_obstacles and sim_obs.obstacles is not None:
+            obstacles = codec.roundtrip_obstacles(sim_obs.obstacles, t)
+        planner_obs = obs.replace(subgoal=codec.roundtrip_pose(subgoal, t)[:2],
+                                  local_plan=codec.roundtrip_plan(local_plan, t), obstacles=obstacles)
+        if on_step is not None:
+            on_step(planner_obs)
+        v, w = local_planner.compute(planner_obs)
+        v, w = codec.roundtrip_command(v, w, planner_obs.stamp)[:2]
+        sim_obs, step_events = sim.step(v, w)
+        events.extend(step_events)
+    return events

@@ -1,0 +1,202 @@
+"""Plots of a results directory, as the paper's figures, into DIR/plots/*.png.
+
+    python -m arena_eval.plots DIR
+
+- ``metrics_<map>.png`` (paper Fig. 5/6 a-c): success, collisions, time and path over the
+  obstacle count, one colour per planner, opacity per obstacle speed (high opacity = low
+  speed, as in the paper).
+- ``speeds_<map>.png`` (Fig. 5/6 d-e): collisions and time over the obstacle speed, summed
+  (collisions) or averaged (time, over successful episodes) over the obstacle counts.
+- ``trajectories_<map>_o<N>_v<speed>.png`` (Fig. 4): every episode's trajectory per
+  planner over the map, collisions as circles of the robot radius, start and goal marked.
+Time and path are means over successful episodes, collisions totals, as in summary.csv.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from arena_eval import cli
+from arena_eval.results import EPISODES_CSV, SUMMARY_CSV, TRAJECTORIES, CellKey, parse_row, read_episodes, read_summary
+from arena_sim.errors import ArenaError
+
+COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:gray")
+METRICS = (("success_pct", "Success [%]"), ("collisions", "Collisions"), ("time_s", "Time [s]"),
+           ("path_m", "Path [m]"))
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _alphas(values: list) -> dict:
+    """Opacity per value: the first (lowest speed) opaque, the last faint."""
+    if len(values) == 1:
+        return {values[0]: 1.0}
+    return {v: 1.0 - 0.7 * i / (len(values) - 1) for i, v in enumerate(values)}
+
+
+def _safe(text: str) -> str:
+    return "".join(c if c.isalnum() or c in ".-" else "-" for c in text)
+
+
+def _map_label(map_: str) -> str:
+    p = Path(map_)
+    return (p.parent.name if p.name == "map.yaml" else p.stem) if map_.endswith((".yaml", ".yml")) else map_
+
+
+def plot_metrics(summary: list[dict], out_dir: Path) -> list[Path]:
+    """Fig. 5/6 (a)-(c), (d)-(e): metrics over obstacle count and over obstacle speed, per map."""
+    plt = _plt()
+    files = []
+    for map_ in dict.fromkeys(s["map"] for s in summary):
+        cells = [s for s in summary if s["map"] == map_]
+        planners = list(dict.fromkeys(s["planner"] for s in cells))
+        speeds = sorted({s["speed"] for s in cells})
+        alpha = _alphas(speeds)
+        fig, axes = plt.subplots(1, 4, figsize=(16, 3.6))
+        for pi, planner in enumerate(planners):
+            for v in speeds:
+                pts = sorted((s["obstacles"], s) for s in cells if s["planner"] == planner and s["speed"] == v)
+                xs = [n for n, _ in pts]
+                for ax, (key, label) in zip(axes, METRICS):
+                    ax.plot(xs, [s[key] for _, s in pts], marker="o", color=COLORS[pi % len(COLORS)],
+                            alpha=alpha[v], label=f"{planner}, {v:g} m/s")
+        for ax, (_, label) in zip(axes, METRICS):
+            ax.set_xlabel("dynamic obstacles")
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+        axes[0].set_ylim(-2, 102)
+        axes[-1].legend(fontsize=7, loc="best")
+        fig.suptitle(f"{_map_label(map_)}: metrics over obstacle count (opacity: obstacle speed)")
+        fig.tight_layout()
+        path = out_dir / f"metrics_{_safe(_map_label(map_))}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        files.append(path)
+
+        fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+        for pi, planner in enumerate(planners):
+            coll, times = [], []
+            for v in speeds:
+                cs = [s for s in cells if s["planner"] == planner and s["speed"] == v]
+                coll.append(sum(s["collisions"] for s in cs))
+                # Mean over successful episodes of all obstacle counts, weighted by their number.
+                w = [s["episodes"] * s["success_pct"] / 100 for s in cs if not math.isnan(s["time_s"])]
+                t = [s["time_s"] for s in cs if not math.isnan(s["time_s"])]
+                times.append(float(np.average(t, weights=w)) if w and sum(w) > 0 else math.nan)
+            color = COLORS[pi % len(COLORS)]
+            axes[0].plot(speeds, coll, marker="o", color=color, label=planner)
+            axes[1].plot(speeds, times, marker="o", color=color, label=planner)
+        axes[0].set_ylabel("Collisions (all obstacle counts)")
+        axes[1].set_ylabel("Time [s] (lower is better)")
+        for ax in axes:
+            ax.set_xlabel("obstacle speed [m/s]")
+            ax.grid(alpha=0.3)
+        axes[1].legend(fontsize=8)
+        fig.suptitle(f"{_map_label(map_)}: metrics over obstacle speed")
+        fig.tight_layout()
+        path = out_dir / f"speeds_{_safe(_map_label(map_))}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        files.append(path)
+    return files
+
+
+def _load_world(map_: str):
+    from arena_sim.world import World
+    try:
+        return World.from_name_or_path(map_)
+    except ArenaError as e:
+        print(f"warning: {e}; drawing trajectories without the map", file=sys.stderr)
+        return None
+
+
+def plot_trajectories(rows: list[dict], traj_dir: Path, out_dir: Path, robot_radius: float | None = None) -> list[Path]:
+    """Fig. 4: per scenario (map, obstacles, speed) every planner's trajectories and collisions."""
+    plt = _plt()
+    from matplotlib.patches import Circle
+    if robot_radius is None:
+        from arena_sim.types import RobotParams
+        robot_radius = RobotParams.load().radius
+    files = []
+    scenarios = list(dict.fromkeys((r["map"], r["obstacles"], r["speed"]) for r in rows))
+    worlds = {}
+    for map_, n, v in scenarios:
+        if map_ not in worlds:
+            worlds[map_] = _load_world(map_)
+        world = worlds[map_]
+        cell_rows = [r for r in rows if (r["map"], r["obstacles"], r["speed"]) == (map_, n, v)]
+        planners = list(dict.fromkeys(r["planner"] for r in cell_rows))
+        fig, ax = plt.subplots(figsize=(7, 7))
+        if world is not None:
+            x0, y0 = world.origin
+            ax.imshow(world.occupied, origin="lower", cmap="Greys", vmin=0, vmax=1.6, interpolation="nearest",
+                      extent=(x0, x0 + world.width_m, y0, y0 + world.height_m))
+        alpha = max(0.08, min(0.8, 3.0 / max(1, len(cell_rows) / max(1, len(planners)))))
+        for pi, planner in enumerate(planners):
+            color = COLORS[pi % len(COLORS)]
+            labelled = False
+            for r in (r for r in cell_rows if r["planner"] == planner):
+                key = CellKey(r["planner"], r["map"], r["obstacles"], r["speed"], r["seed"])
+                f = traj_dir / f"{key.slug}_ep{r['episode']}.json"
+                if not f.is_file():
+                    continue
+                doc = json.loads(f.read_text(encoding="utf-8"))
+                traj = np.asarray(doc["trajectory"], dtype=float).reshape(-1, 4)
+                ax.plot(traj[:, 1], traj[:, 2], color=color, alpha=alpha, lw=1.0,
+                        label=None if labelled else planner)
+                labelled = True
+                for cx, cy in np.asarray(doc["collision_positions"], dtype=float).reshape(-1, 2):
+                    ax.add_patch(Circle((cx, cy), robot_radius, fill=False, ec=color, alpha=min(1.0, 2 * alpha)))
+                if doc.get("start"):
+                    ax.plot(*doc["start"][:2], marker="o", color="black", ms=4)
+                if doc.get("goal"):
+                    ax.plot(*doc["goal"][:2], marker="*", color="gold", mec="black", ms=10)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.legend(loc="upper right", fontsize=8)
+        ax.set_title(f"{_map_label(map_)}, {n} obstacles at {v:g} m/s (circles: collisions)")
+        fig.tight_layout()
+        path = out_dir / f"trajectories_{_safe(_map_label(map_))}_o{n}_v{v:g}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        files.append(path)
+    return files
+
+
+def make_plots(results_dir: str | Path) -> list[Path]:
+    """Every plot of a results directory; returns the PNG paths. Raises ArenaError without results."""
+    d = Path(results_dir)
+    if not (d / EPISODES_CSV).is_file():
+        raise ArenaError(f"{d}: no {EPISODES_CSV} (not a results directory)")
+    summary = read_summary(d / SUMMARY_CSV)
+    rows = [parse_row(r) for r in read_episodes(d / EPISODES_CSV)]
+    out = d / "plots"
+    out.mkdir(exist_ok=True)
+    return plot_metrics(summary, out) + plot_trajectories(rows, d / TRAJECTORIES, out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = cli.Parser(prog="python -m arena_eval.plots", description="Plots of a results directory into DIR/plots/.")
+    p.add_argument("dir", type=Path, help="results directory written by arena_eval.run or arena_eval.suite")
+    args = p.parse_args(argv)
+    try:
+        files = make_plots(args.dir)
+    except ArenaError as e:
+        return cli.fail(str(e))
+    for f in files:
+        print(f)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,92 @@
+"""Headless runner: one cell's episodes, the same cores as the ROS graph, in one process.
+
+    python -m arena_eval.run --map office --planner dwa --obstacles 10 --speed 0.2 \
+        --episodes 20 --seed 1 [--scenario FILE] [--out DIR] [--resume] \
+        [--waypoint-mode spatial_horizon|subsample] [--cell-index K]
+
+``--map`` is a shipped map's name or the path of any map_server YAML (start and goal are
+then drawn from free space). With ``--out DIR`` it writes DIR/episodes.csv,
+DIR/summary.csv and DIR/trajectories/ (arena_eval.results); ``--resume`` skips the
+episodes already there. ``--cell-index`` selects the seeds of that cell of a suite grid
+(arena_eval.seeds), so one suite cell can be rerun alone. Exit codes: 0 done, 2 bad input
+(one line on stderr), 130 interrupted (finished episodes stay written).
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from arena_eval import cli
+from arena_eval.cell import WAYPOINT_MODES, CellRunner, CellSpec
+from arena_eval.metrics import aggregate
+from arena_eval.results import ResultsWriter, episode_row, parse_row
+from arena_eval.tables import long_table
+from arena_sim.errors import ArenaError, ConfigError
+
+
+def build_parser() -> cli.Parser:
+    p = cli.Parser(prog="python -m arena_eval.run", description=__doc__.split("\n\n")[0])
+    p.add_argument("--map", required=True, help="shipped map name (office, empty) or a map_server YAML path")
+    p.add_argument("--planner", required=True, help="local planner name (dwa, mpc, teb, drl, ...)")
+    p.add_argument("--obstacles", type=int, default=10, help="number of dynamic obstacles (default 10)")
+    p.add_argument("--speed", type=float, default=0.2, help="obstacle speed in m/s (default 0.2)")
+    p.add_argument("--episodes", type=int, default=20, help="episodes to run (default 20)")
+    p.add_argument("--seed", type=int, default=1, help="suite seed (default 1)")
+    p.add_argument("--cell-index", type=int, default=0, help="cell index in a suite grid, for its seeds (default 0)")
+    p.add_argument("--scenario", help="scenario YAML (wins over the shipped obstacles_<N>.yaml)")
+    p.add_argument("--waypoint-mode", choices=WAYPOINT_MODES, help="intermediate planner mode (default: params/waypoint.yaml)")
+    p.add_argument("--out", type=Path, help="results directory (episodes.csv, summary.csv, trajectories/)")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out, skipping finished episodes")
+    return p
+
+
+def check_counts(**values) -> None:
+    """Non-negative integers/floats for counts and speeds; ConfigError otherwise."""
+    for name, (value, lo) in values.items():
+        if value < lo:
+            raise ConfigError(f"--{name.replace('_', '-')} = {value} must be >= {lo}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.resume and args.out is None:
+        return cli.fail("--resume needs --out DIR (the run to continue)")
+    writer = None
+    try:
+        check_counts(episodes=(args.episodes, 1), obstacles=(args.obstacles, 0), speed=(args.speed, 0.0),
+                     seed=(args.seed, 0), cell_index=(args.cell_index, 0))
+        spec = CellSpec(planner=args.planner, map=args.map, obstacles=args.obstacles, speed=args.speed,
+                        seed=args.seed, cell_index=args.cell_index, scenario=args.scenario,
+                        waypoint_mode=args.waypoint_mode)
+        runner = CellRunner(spec)
+        if args.out is not None:
+            writer = ResultsWriter(args.out, [spec.key], resume=args.resume)
+        todo = [k for k in range(args.episodes) if writer is None or not writer.done(spec.key, k)]
+        rows = []
+        with cli.progress(args.episodes, args.episodes - len(todo), spec.key.slug) as bar:
+            successes = 0
+            for k in todo:
+                rec = runner.run(k)
+                if writer is not None:
+                    writer.write(spec.key, rec)
+                rows.append(parse_row(episode_row(spec.key, rec)))
+                successes += rec.success
+                bar.set_postfix(success=f"{successes}/{len(rows)}", refresh=False)
+                bar.update(1)
+        summaries = writer.finish() if writer is not None else aggregate(rows)
+    except ArenaError as e:
+        if writer is not None:
+            writer.close()
+        return cli.fail(str(e))
+    except KeyboardInterrupt:
+        if writer is not None:
+            writer.close()
+        return cli.interrupted(args.out, writer.finished if writer is not None else 0)
+    print(long_table(summaries))
+    if args.out is not None:
+        print(f"results in {args.out}/ (episodes.csv, summary.csv, trajectories/)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
