@@ -1,0 +1,9 @@
+# A* global planner (arena_planners/astar.py). Inflation radius = robot radius
+# (params/robot.yaml) + inflation_margin.
+global_planner:
+  ros__parameters:
+    inflation_margin: 0.05   # m beyond the robot radius
+    smoothing: true          # shortcut the grid path by straight, inflation-free segments
+    obstacle_layer: true     # mark the current scan's hits into the grid before planning
+    snap_distance: 1.0       # m: farthest a start/goal inside the inflation is moved to free space
+    snap_goal: true          # false: a goal inside the inflation is a PlanningError
