@@ -1,0 +1,135 @@
+"""Episode set-up: where the robot starts and where its goal is.
+
+Free space for the robot is the set of cells whose distance-field value is at least the
+robot radius plus one cell (so the true clearance of a cell centre is >= the radius).
+Random starts and goals come from one connected component of it (the largest) and lie at
+least ``min_path_distance`` apart *along the path* (geodesic distance on the 8-connected
+grid, Dijkstra), not merely in a straight line. Masks and labels are cached per World.
+"""
+from __future__ import annotations
+
+import heapq
+import math
+import weakref
+
+import numpy as np
+from numba import njit
+from scipy import ndimage
+
+from arena_sim.errors import ScenarioError
+from arena_sim.world import World
+
+_CACHE: "weakref.WeakKeyDictionary[World, dict]" = weakref.WeakKeyDictionary()
+MAX_DRAWS = 20
+
+
+def _cached(world: World, key, make):
+    d = _CACHE.setdefault(world, {})
+    if key not in d:
+        d[key] = make()
+    return d[key]
+
+
+def free_mask(world: World, radius: float) -> np.ndarray:
+    """(H, W) bool: cell centres a disc of ``radius`` [m] can occupy without touching a wall."""
+    return _cached(world, ("free", radius), lambda: world.distance >= radius + world.resolution)
+
+
+def robot_free_mask(world: World, radius: float) -> np.ndarray:
+    return free_mask(world, radius)
+
+
+def robot_free_labels(world: World, radius: float) -> np.ndarray:
+    """8-connected component labels of ``free_mask`` (0 = not free)."""
+    return _cached(world, ("labels", radius),
+                   lambda: ndimage.label(free_mask(world, radius), structure=np.ones((3, 3), dtype=int))[0])
+
+
+def largest_component(world: World, radius: float) -> np.ndarray:
+    """(H, W) bool mask of the largest connected component of ``free_mask``."""
+    def make():
+        labels = robot_free_labels(world, radius)
+        if labels.max() == 0:
+            return np.zeros(labels.shape, dtype=bool)
+        sizes = np.bincount(labels.ravel())
+        sizes[0] = 0
+        return labels == int(np.argmax(sizes))
+    return _cached(world, ("largest", radius), make)
+
+
+@njit(cache=True)
+def _dijkstra(free, sy, sx, res):
+    h, w = free.shape
+    dist = np.full((h, w), np.inf)
+    dist[sy, sx] = 0.0
+    heap = [(0.0, sy, sx)]
+    diag = res * math.sqrt(2.0)
+    while len(heap) > 0:
+        d, y, x = heapq.heappop(heap)
+        if d > dist[y, x]:
+            continue
+        for dy in range(-1, 2):
+            for dx in range(-1, 2):
+                if dx == 0 and dy == 0:
+                    continue
+                ny = y + dy
+                nx = x + dx
+                if ny < 0 or nx < 0 or ny >= h or nx >= w or not free[ny, nx]:
+                    continue
+                if dx != 0 and dy != 0 and not (free[y, nx] and free[ny, x]):
+                    continue  # no corner cutting
+                nd = d + (diag if dx != 0 and dy != 0 else res)
+                if nd < dist[ny, nx]:
+                    dist[ny, nx] = nd
+                    heapq.heappush(heap, (nd, ny, nx))
+    return dist
+
+
+def geodesic_distance(world: World, mask: np.ndarray, xy) -> np.ndarray:
+    """(H, W) path length [m] from point ``xy`` through ``mask`` cells (inf where unreachable)."""
+    ix, iy = (int(v) for v in world.world_to_cell(np.asarray(xy, dtype=float)))
+    if not (0 <= ix < mask.shape[1] and 0 <= iy < mask.shape[0]) or not mask[iy, ix]:
+        ix, iy = (int(v) for v in world.world_to_cell(world.nearest_free(xy, mask)))
+    return _dijkstra(np.ascontiguousarray(mask), iy, ix, float(world.resolution))
+
+
+def draw_start_goal(world: World, scenario, radius: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Start (x, y, theta) and goal (x, y) of one episode; fixed ones pass through.
+
+    Random ones come from the largest component of the robot's free space, at a path
+    distance >= ``scenario.min_path_distance`` from the other end. Raises ``ScenarioError``
+    when no such pair exists.
+    """
+    src = scenario.source or scenario.name
+    comp = largest_component(world, radius)
+    if not comp.any():
+        raise ScenarioError(f"{src}: map '{world.name}' has no free space for a robot of radius {radius} m")
+    mpd = scenario.min_path_distance
+    fixed_start = scenario.start != "random"
+    fixed_goal = scenario.goal != "random"
+    if fixed_start and fixed_goal:
+        return np.array(scenario.start, dtype=float), np.array(scenario.goal, dtype=float)
+    if fixed_start or fixed_goal:
+        anchor = np.array(scenario.start[:2] if fixed_start else scenario.goal, dtype=float)
+        labels = robot_free_labels(world, radius)
+        cell = world.world_to_cell(world.nearest_free(anchor, free_mask(world, radius)))
+        mask = labels == labels[cell[1], cell[0]]
+        far = geodesic_distance(world, mask, anchor) >= mpd
+        far &= mask
+        if not far.any():
+            raise ScenarioError(f"{src}: key 'min_path_distance': no free point lies {mpd} m along the path "
+                                f"from {anchor.tolist()} on map '{world.name}'")
+        other = world.sample_free(rng, far)[0]
+        theta = float(rng.uniform(-math.pi, math.pi))
+        if fixed_start:
+            return np.array(scenario.start, dtype=float), other
+        return np.array([other[0], other[1], theta]), anchor
+    for _ in range(MAX_DRAWS):
+        start = world.sample_free(rng, comp)[0]
+        far = (geodesic_distance(world, comp, start) >= mpd) & comp
+        if far.any():
+            goal = world.sample_free(rng, far)[0]
+            theta = float(rng.uniform(-math.pi, math.pi))
+            return np.array([start[0], start[1], theta]), goal
+    raise ScenarioError(f"{src}: key 'min_path_distance': found no start and goal {mpd} m apart along the path "
+                        f"on map '{world.name}' in {MAX_DRAWS} draws")
