@@ -1,0 +1,111 @@
+"""In-process ROS harness for the navigation node tests (helper module, not a test file).
+
+Each ``RosHarness`` owns a fresh ``Context`` on its own ``ROS_DOMAIN_ID`` and one
+SingleThreadedExecutor spinning in a thread; ``close()`` shuts the executor down, joins the
+thread, destroys the nodes and shuts the context down (a thread left spinning makes the
+interpreter abort at exit). A ``Probe`` node publishes scripted inputs and records what the
+node under test sends.
+"""
+from __future__ import annotations
+
+import itertools
+import os
+import random
+import threading
+import time
+from typing import Callable
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from arena_sim import codec
+
+_counter = itertools.count()
+
+
+def fresh_domain_id() -> int:
+    """A domain id in [120, 230) unlikely to be shared with a test running beside this one."""
+    rng = random.Random(os.getpid() * 1000 + next(_counter) + int(time.time() * 1e3))
+    return rng.randrange(120, 230)
+
+
+def wait_for(cond: Callable[[], bool], timeout: float = 10.0, what: str = "condition") -> None:
+    """Poll ``cond`` (read from another thread than the executor's) until true or fail."""
+    deadline = time.monotonic() + timeout
+    while not cond():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(0.005)
+
+
+class RosHarness:
+    def __init__(self):
+        self.domain_id = fresh_domain_id()
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=self.domain_id)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.nodes: list[Node] = []
+        self._thread: threading.Thread | None = None
+
+    def add(self, node: Node) -> Node:
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        try:
+            self.executor.spin()
+        except Exception:  # executor shut down / context gone while closing
+            pass
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=2.0)
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+        for n in self.nodes:
+            n.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+class Probe(Node):
+    """Scripted peer: ``pub(topic, msg)`` on any topic of the table, records received messages."""
+
+    def __init__(self, context: Context, listen: tuple[str, ...] = ()):
+        super().__init__("probe", context=context)
+        self.pubs = {}
+        self.received: dict[str, list] = {t: [] for t in listen}
+        for topic in listen:
+            self.create_subscription(codec.TOPICS[topic].msg_type, topic,
+                                     lambda m, t=topic: self.received[t].append(m), codec.qos_for(topic))
+
+    def publisher(self, topic: str):
+        if topic not in self.pubs:
+            self.pubs[topic] = self.create_publisher(codec.TOPICS[topic].msg_type, topic, codec.qos_for(topic))
+        return self.pubs[topic]
+
+    def pub(self, topic: str, msg) -> None:
+        self.publisher(topic).publish(msg)
+
+    def wait_matched(self, topics: tuple[str, ...], timeout: float = 10.0) -> None:
+        for t in topics:
+            wait_for(lambda t=t: self.publisher(t).get_subscription_count() > 0, timeout, f"a subscriber on {t}")
+        for t in self.received:
+            wait_for(lambda t=t: self.count_publishers(t) > 0, timeout, f"a publisher on {t}")
+
+    def call(self, srv_type, name: str, request, timeout: float = 10.0):
+        """Call a service from the test thread (the executor thread delivers the answer)."""
+        cli = self.create_client(srv_type, name)
+        try:
+            if not cli.wait_for_service(timeout_sec=timeout):
+                raise AssertionError(f"service {name} not available")
+            fut = cli.call_async(request)
+            wait_for(fut.done, timeout, f"an answer from {name}")
+            return fut.result()
+        finally:
+            self.destroy_client(cli)
