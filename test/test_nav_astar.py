@@ -7,7 +7,7 @@ import pytest
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from arena_planners.astar import AStarParams, AStarPlanner, astar_grid
+from arena_planners.astar import AStarParams, AStarPlanner, astar_grid, segment_free
 from arena_sim.errors import ConfigError, PlanningError
 from arena_sim.params import from_mapping
 from arena_sim.types import RobotParams
@@ -80,6 +80,21 @@ def test_astar_open_grid_diagonal_is_the_octile_distance():
     cells, cost = astar_grid(blocked, (0, 0), (199, 299))
     assert cost == pytest.approx(100 + 199 * math.sqrt(2.0), abs=1e-6)
     assert len(cells) == 300  # one cell per step along the longer axis
+
+
+def test_segment_check_is_conservative_at_cell_corners():
+    blocked = np.zeros((5, 5), dtype=bool)
+    blocked[2, 3] = True  # cell (ix 3, iy 2)
+    assert segment_free(blocked, (0.5, 0.5), (4.5, 0.5))  # a row below it
+    assert not segment_free(blocked, (0.5, 2.5), (4.5, 2.5))  # through it
+    # Diagonal through the corner point (3, 3) of the blocked cell: touching counts.
+    assert not segment_free(blocked, (2.5, 2.5), (3.5, 3.5))
+    assert not segment_free(blocked, (1.5, 1.5), (4.5, 4.5))
+    assert segment_free(blocked, (1.5, 2.5), (2.5, 3.5))  # the parallel diagonal beside it
+    # Clipping the cell's corner by a hair.
+    assert not segment_free(blocked, (2.5, 1.5), (3.02, 2.02))
+    assert segment_free(blocked, (2.5, 1.5), (2.98, 2.98))  # stays in column 2
+    assert not segment_free(blocked, (-0.5, 0.5), (1.5, 0.5))  # leaves the grid
 
 
 def room_world(shape=(120, 160), walls=()):
