@@ -27,8 +27,8 @@ class CellSpec:
 
     planner: str
     map: str  # shipped map name or map_server YAML path
-    obstacles: int
-    speed: float  # obstacle speed, m/s
+    obstacles: int | None  # None: the scenario file's count
+    speed: float | None  # obstacle speed, m/s; None: the scenario file's
     seed: int  # suite seed
     cell_index: int = 0
     scenario: str | None = None  # explicit scenario YAML (wins over obstacles/speed's shipped one)
@@ -37,6 +37,7 @@ class CellSpec:
 
     @property
     def key(self) -> CellKey:
+        """The results key; needs obstacles and speed set (see ``CellRunner.key`` otherwise)."""
         return CellKey(self.planner, self.map, int(self.obstacles), float(self.speed), int(self.seed))
 
 
@@ -60,6 +61,12 @@ class CellRunner:
         self.local_planner = make_planner(spec.planner, robot)
         self.world, self.scenario = resolve_scenario(spec.map, scenario=spec.scenario,
                                                      obstacles=spec.obstacles, speed=spec.speed)
+        # With a scenario file and no overrides, report what the scenario holds.
+        speeds = [g.speed for g in self.scenario.obstacles]
+        self.key = CellKey(spec.planner, spec.map,
+                           int(spec.obstacles) if spec.obstacles is not None else self.scenario.n_obstacles,
+                           float(spec.speed) if spec.speed is not None else float(max(speeds, default=0.0)),
+                           int(spec.seed))
         sim_params = load_params(SimParams, PARAMS_DIR / "simulator.yaml", "simulator")
         self.sim = Simulation(self.world, self.scenario, robot, sim_params)
         overrides = {"mode": spec.waypoint_mode} if spec.waypoint_mode else None
@@ -77,7 +84,7 @@ class CellRunner:
         records = list(collector.consume(events))
         if collector.errors or len(records) != 1:
             # Our own simulator broke the event contract: a bug, not bad user input.
-            raise RuntimeError(f"episode {episode} of {self.spec.key.slug}: {collector.errors} malformed "
+            raise RuntimeError(f"episode {episode} of {self.key.slug}: {collector.errors} malformed "
                                f"events, {len(records)} episode_end events")
         return records[0]
 
@@ -86,11 +93,11 @@ class CellRunner:
 _cached: tuple[CellSpec, CellRunner] | None = None
 
 
-def run_one(task: tuple[CellSpec, int]) -> tuple[CellSpec, EpisodeRecord]:
+def run_one(task: tuple[CellSpec, int]) -> tuple[CellKey, EpisodeRecord]:
     """Run one episode in a worker process, reusing the last cell's cores (tasks come cell by cell)."""
     global _cached
     spec, episode = task
     if _cached is None or _cached[0] != spec:
         _cached = None  # free the old cell before building the new one
         _cached = (spec, CellRunner(spec))
-    return spec, _cached[1].run(episode)
+    return _cached[1].key, _cached[1].run(episode)

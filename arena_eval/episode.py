@@ -80,10 +80,7 @@ def waypoint_step(obs, waypoint, global_planner, world, codec, episode: int) -> 
             waypoint.set_plan(codec.roundtrip_plan(path, stamp), stamp)
         if reason != "initial":
             events.append(replan_event(episode, stamp, reason))
-        if path is None and reason == "initial":
-            # Never had a plan: head straight for the goal until a plan succeeds.
-            goal = np.asarray(obs.goal, dtype=float)
-            return goal.copy(), np.stack([np.asarray(obs.pose[:2], dtype=float), goal]), events
+    # Without any plan yet, update() answers the goal and [robot, goal].
     subgoal, local_plan = waypoint.update(obs.pose, stamp)
     return np.asarray(subgoal, dtype=float), np.asarray(local_plan, dtype=float), events
 

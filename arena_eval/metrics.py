@@ -86,12 +86,14 @@ def _one_of(choices):
 
 
 def _seed(v):
+    if isinstance(v, Mapping):  # a SeedSequence: {"entropy": ..., "spawn_key": [...]}
+        return "entropy" in v and _seed(v["entropy"]) and all(_check_int(x) for x in v.get("spawn_key", []))
     return _check_int(v) or isinstance(v, str) or (isinstance(v, (list, tuple)) and all(_check_int(x) for x in v))
 
 
 _check_int.__doc__ = "a non-negative integer"
 _check_nonneg.__doc__ = "a finite number >= 0"
-_seed.__doc__ = "an integer, a list of integers or a string"
+_seed.__doc__ = "an integer, a list of integers, a string or {entropy, spawn_key}"
 
 # type -> {key: check}; extra keys are allowed (the owner may extend the contract).
 EVENT_KEYS: dict[str, dict[str, Any]] = {

@@ -28,8 +28,8 @@ def build_parser() -> cli.Parser:
     p = cli.Parser(prog="python -m arena_eval.run", description=__doc__.split("\n\n")[0])
     p.add_argument("--map", required=True, help="shipped map name (office, empty) or a map_server YAML path")
     p.add_argument("--planner", required=True, help="local planner name (dwa, mpc, teb, drl, ...)")
-    p.add_argument("--obstacles", type=int, default=10, help="number of dynamic obstacles (default 10)")
-    p.add_argument("--speed", type=float, default=0.2, help="obstacle speed in m/s (default 0.2)")
+    p.add_argument("--obstacles", type=int, help="number of dynamic obstacles (default 10, or the --scenario's)")
+    p.add_argument("--speed", type=float, help="obstacle speed in m/s (default 0.2, or the --scenario's)")
     p.add_argument("--episodes", type=int, default=20, help="episodes to run (default 20)")
     p.add_argument("--seed", type=int, default=1, help="suite seed (default 1)")
     p.add_argument("--cell-index", type=int, default=0, help="cell index in a suite grid, for its seeds (default 0)")
@@ -51,25 +51,30 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.resume and args.out is None:
         return cli.fail("--resume needs --out DIR (the run to continue)")
+    if args.scenario is None:
+        args.obstacles = 10 if args.obstacles is None else args.obstacles
+        args.speed = 0.2 if args.speed is None else args.speed
     writer = None
     try:
-        check_counts(episodes=(args.episodes, 1), obstacles=(args.obstacles, 0), speed=(args.speed, 0.0),
-                     seed=(args.seed, 0), cell_index=(args.cell_index, 0))
+        check_counts(episodes=(args.episodes, 1), seed=(args.seed, 0), cell_index=(args.cell_index, 0),
+                     obstacles=(args.obstacles if args.obstacles is not None else 0, 0),
+                     speed=(args.speed if args.speed is not None else 0.0, 0.0))
         spec = CellSpec(planner=args.planner, map=args.map, obstacles=args.obstacles, speed=args.speed,
                         seed=args.seed, cell_index=args.cell_index, scenario=args.scenario,
                         waypoint_mode=args.waypoint_mode)
         runner = CellRunner(spec)
+        key = runner.key
         if args.out is not None:
-            writer = ResultsWriter(args.out, [spec.key], resume=args.resume)
-        todo = [k for k in range(args.episodes) if writer is None or not writer.done(spec.key, k)]
+            writer = ResultsWriter(args.out, [key], resume=args.resume)
+        todo = [k for k in range(args.episodes) if writer is None or not writer.done(key, k)]
         rows = []
-        with cli.progress(args.episodes, args.episodes - len(todo), spec.key.slug) as bar:
+        with cli.progress(args.episodes, args.episodes - len(todo), key.slug) as bar:
             successes = 0
             for k in todo:
                 rec = runner.run(k)
                 if writer is not None:
-                    writer.write(spec.key, rec)
-                rows.append(parse_row(episode_row(spec.key, rec)))
+                    writer.write(key, rec)
+                rows.append(parse_row(episode_row(key, rec)))
                 successes += rec.success
                 bar.set_postfix(success=f"{successes}/{len(rows)}", refresh=False)
                 bar.update(1)

@@ -111,8 +111,8 @@ def main(argv: list[str] | None = None) -> int:
                 pool = mp.get_context("spawn").Pool(args.jobs, initializer=_ignore_sigint)
                 results = pool.imap_unordered(run_one, tasks, chunksize=1)
             try:
-                for spec, rec in results:
-                    writer.write(spec.key, rec)
+                for key, rec in results:
+                    writer.write(key, rec)
                     bar.update(1)
             finally:
                 if pool is not None:

@@ -77,6 +77,8 @@ def test_json_text_is_accepted():
     ({**collision(0, 5), "with": "ghost"}, "'with'"),
     ({**collision(0, 5), "position": [1.0]}, "'position'"),
     ({**start(0), "goal": [1.0, None]}, "'goal'"),
+    ({**start(0), "seed": {"spawn_key": [1]}}, "'seed'"),
+    ({**start(0), "seed": 1.5}, "'seed'"),
 ])
 def test_malformed_events_are_logged_skipped_and_the_collector_keeps_running(bad, fragment, caplog):
     with pytest.raises(MalformedEvent, match=fragment.replace("(", r"\(")):
