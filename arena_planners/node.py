@@ -38,6 +38,7 @@ from std_srvs.srv import Trigger
 from arena_planners.base import make_planner, params_file
 from arena_sim import codec
 from arena_sim.errors import ArenaError, ConfigError
+from arena_sim.params import read_yaml
 from arena_sim.types import ROBOT_PARAMS_FILE, RobotParams
 
 NODE_NAME = "local_planner"
@@ -51,6 +52,19 @@ def params_files(cli_args: Iterable[str] | None = None) -> list[str]:
     """The ``--params-file`` paths given on the command line (process arguments, then ``cli_args``)."""
     args = list(sys.argv) + list(cli_args or [])
     return [args[i + 1] for i, a in enumerate(args[:-1]) if a == "--params-file"]
+
+
+def node_params_file(node_name: str, default: Path, cli_args: Iterable[str] | None = None) -> Path:
+    """The last ``--params-file`` with a section for ``node_name``, else ``default``.
+
+    The core's defaults come from that file and the node's parameters go on top, so a node
+    started with the file headless mode reads sees exactly what headless mode sees.
+    """
+    for f in reversed(params_files(cli_args)):
+        data = read_yaml(f, "parameter file")
+        if isinstance(data, dict) and node_name in data:
+            return Path(f)
+    return default
 
 
 def params_source(node_name: str, cli_args: Iterable[str] | None = None) -> str:
@@ -133,8 +147,7 @@ class LocalPlannerNode(Node):
         robot = RobotParams.load(robot_path)
         # Defaults from params/<planner>.yaml (or the file the node was started with), then
         # the node's parameters on top: the planner sees what headless mode reads.
-        files = params_files(node_kwargs.get("cli_args"))
-        path = Path(files[-1]) if files else params_file(name)
+        path = node_params_file(NODE_NAME, params_file(name), node_kwargs.get("cli_args"))
         self.planner = make_planner(name, robot, path, core_parameters(self, self.NODE_KEYS))
         self._required = ("odom", "scan", "subgoal", "local_plan") + (
             ("obstacles",) if self.planner.needs_obstacles else ())

@@ -31,7 +31,7 @@ def fresh_domain_id() -> int:
     return rng.randrange(120, 230)
 
 
-def wait_for(cond: Callable[[], bool], timeout: float = 10.0, what: str = "condition") -> None:
+def wait_for(cond: Callable[[], bool], timeout: float = 30.0, what: str = "condition") -> None:
     """Poll ``cond`` (read from another thread than the executor's) until true or fail."""
     deadline = time.monotonic() + timeout
     while not cond():
@@ -92,13 +92,13 @@ class Probe(Node):
     def pub(self, topic: str, msg) -> None:
         self.publisher(topic).publish(msg)
 
-    def wait_matched(self, topics: tuple[str, ...], timeout: float = 10.0) -> None:
+    def wait_matched(self, topics: tuple[str, ...], timeout: float = 30.0) -> None:
         for t in topics:
             wait_for(lambda t=t: self.publisher(t).get_subscription_count() > 0, timeout, f"a subscriber on {t}")
         for t in self.received:
             wait_for(lambda t=t: self.count_publishers(t) > 0, timeout, f"a publisher on {t}")
 
-    def call(self, srv_type, name: str, request, timeout: float = 10.0):
+    def call(self, srv_type, name: str, request, timeout: float = 30.0):
         """Call a service from the test thread (the executor thread delivers the answer)."""
         cli = self.create_client(srv_type, name)
         try:

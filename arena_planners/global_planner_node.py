@@ -1,0 +1,194 @@
+"""The global-planner node ``global_planner``: A* on /map (+ the scan's obstacle layer) as a service.
+
+    python -m arena_planners.global_planner_node --ros-args \
+        --params-file params/global_planner.yaml -p use_sim_time:=true
+
+- /map (OccupancyGrid, reliable + transient_local, depth 1): the static world; requests that
+  come before it wait for it.
+- /scan (LaserScan): the recent scans, kept by stamp (``scan_buffer`` of them).
+- /global_planner/get_plan (nav_msgs/srv/GetPlan): plans from ``request.start`` (a pose in
+  ``map``, stamped t_k) to ``request.goal``, marking the hits of scan(t_k) (the scan whose
+  stamp equals the start's) into the grid, as the headless loop does. When scan(t_k) has
+  not arrived yet the request waits for it without blocking the node (an async service
+  callback); when a newer scan shows it never will, or after ``scan_wait_s`` of wall time,
+  it plans on the map alone and logs a warning. An unreachable goal gives an empty plan and
+  a logged report (``failures`` counts them); the node never dies of a request.
+- /plan (nav_msgs/Path, transient_local): every plan found, for viewers.
+- /global_planner/reset (std_srvs/Trigger): forgets the scans.
+
+A* parameters (``AStarParams``) come from params/global_planner.yaml (or the
+``--params-file`` holding a ``global_planner`` section) with the node's parameters on top;
+node-only keys: ``robot_params`` (path), ``scan_buffer``, ``scan_wait_s``.
+"""
+from __future__ import annotations
+
+import sys
+from collections import OrderedDict
+
+import numpy as np
+from nav_msgs.srv import GetPlan
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.task import Future
+from std_srvs.srv import Trigger
+
+from arena_planners.astar import PARAMS_FILE, PARAMS_NODE, AStarParams, AStarPlanner
+from arena_planners.node import core_parameters, node_parameter, node_params_file, params_source, run_node
+from arena_sim import codec
+from arena_sim.errors import PlanningError
+from arena_sim.params import load_params
+from arena_sim.types import ROBOT_PARAMS_FILE, Observation, RobotParams
+
+NODE_NAME = PARAMS_NODE  # "global_planner"
+
+
+class GlobalPlannerNode(Node):
+    """Serves GetPlan with ``AStarPlanner`` (see module docstring).
+
+    ``plans`` counts answered requests with a path, ``failures`` those answered with an empty
+    plan, ``scanless`` plans made without their scan.
+    """
+
+    NODE_KEYS = ("robot_params", "scan_buffer", "scan_wait_s")
+
+    def __init__(self, **node_kwargs):
+        node_kwargs.setdefault("automatically_declare_parameters_from_overrides", True)
+        super().__init__(NODE_NAME, **node_kwargs)
+        cli_args = node_kwargs.get("cli_args")
+        source = params_source(NODE_NAME, cli_args)
+        robot = RobotParams.load(node_parameter(self, "robot_params", str(ROBOT_PARAMS_FILE), source))
+        self._buffer_size = max(1, node_parameter(self, "scan_buffer", 32, source))
+        self._scan_wait_s = node_parameter(self, "scan_wait_s", 5.0, source)
+        params = load_params(AStarParams, node_params_file(NODE_NAME, PARAMS_FILE, cli_args), NODE_NAME,
+                             core_parameters(self, self.NODE_KEYS))
+        self.planner = AStarPlanner(robot, params)
+
+        self.world = None
+        self._map_waiters: list[Future] = []
+        self._scans: OrderedDict[int, object] = OrderedDict()  # stamp -> LaserScan
+        self._newest_scan = -1
+        self._scan_waiters: dict[int, list[Future]] = {}
+        self.plans = self.failures = self.scanless = 0
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)  # lockstep stalls sim time, not this
+
+        self.create_subscription(codec.TOPICS["/map"].msg_type, "/map", self._on_map, codec.qos_for("/map"))
+        self.create_subscription(codec.TOPICS["/scan"].msg_type, "/scan", self._on_scan, codec.qos_for("/scan"))
+        self._plan_pub = self.create_publisher(codec.TOPICS["/plan"].msg_type, "/plan", codec.qos_for("/plan"))
+        # Reentrant: a request awaiting its scan must not keep the next request (or the scan
+        # subscription, in the default group) from running.
+        self.create_service(GetPlan, "~/get_plan", self._on_get_plan, callback_group=ReentrantCallbackGroup())
+        self.create_service(Trigger, "~/reset", self._on_reset)
+
+    # --- inputs ---------------------------------------------------------------------------
+    def _on_map(self, msg) -> None:
+        try:
+            self.world = codec.decode_map(msg)
+        except codec.MessageError as e:
+            self.get_logger().error(f"skipping malformed /map: {e}")
+            return
+        h, w = self.world.shape
+        self.get_logger().info(f"map {w} x {h} cells at {self.world.resolution} m")
+        for f in self._map_waiters:
+            f.set_result(self.world)
+        self._map_waiters.clear()
+
+    def _on_scan(self, msg) -> None:
+        try:
+            stamp = codec.decode_scan(msg).stamp
+        except codec.MessageError as e:
+            self.get_logger().error(f"skipping malformed /scan: {e}")
+            return
+        self._scans[stamp] = msg
+        self._scans.move_to_end(stamp)
+        while len(self._scans) > self._buffer_size:
+            self._scans.popitem(last=False)
+        self._newest_scan = max(self._newest_scan, stamp)
+        for s in [s for s in self._scan_waiters if s <= stamp]:
+            # Equal: here it is. Older: topics keep order, so that scan will never come.
+            for f in self._scan_waiters.pop(s):
+                if not f.done():
+                    f.set_result(msg if s == stamp else None)
+
+    def _on_reset(self, request, response):
+        self._scans.clear()
+        self._newest_scan = -1
+        for waiters in self._scan_waiters.values():
+            for f in waiters:
+                if not f.done():
+                    f.set_result(None)
+        self._scan_waiters.clear()
+        response.success = True
+        response.message = "global planner reset" + ("" if self.world is not None else " (no map yet)")
+        return response
+
+    # --- the service ----------------------------------------------------------------------
+    async def _scan_at(self, stamp: int):
+        """scan(stamp), awaited if it has not come yet; None if it never will."""
+        if stamp in self._scans:
+            return self._scans[stamp]
+        if stamp < self._newest_scan:
+            return None
+        fut = Future()
+        self._scan_waiters.setdefault(stamp, []).append(fut)
+        timer = None
+
+        def give_up():
+            timer.cancel()
+            if not fut.done():
+                fut.set_result(None)
+        timer = self.create_timer(self._scan_wait_s, give_up, clock=self._wall)
+        try:
+            return await fut
+        finally:
+            self.destroy_timer(timer)
+
+    async def _on_get_plan(self, request, response):
+        try:
+            start, stamp = codec.decode_pose(request.start, "GetPlan start")
+            goal = codec.decode_goal(request.goal)
+        except codec.MessageError as e:
+            self.get_logger().error(f"GetPlan: malformed request: {e}")
+            self.failures += 1
+            response.plan = codec.encode_path(np.zeros((0, 2)), 0)
+            return response
+        if self.world is None:
+            fut = Future()
+            self._map_waiters.append(fut)
+            await fut
+        scan_msg = await self._scan_at(stamp)
+        points = None
+        if scan_msg is not None:
+            points = self._scan_points(scan_msg, start)
+        else:
+            self.scanless += 1
+            self.get_logger().warn(f"GetPlan at {stamp} ns: no scan with that stamp, planning on the map alone")
+        try:
+            path = self.planner.plan(self.world, start[:2], goal, points)
+        except PlanningError as e:
+            self.failures += 1
+            self.get_logger().warn(f"GetPlan at {stamp} ns: {e}; answering with an empty plan")
+            response.plan = codec.encode_path(np.zeros((0, 2)), stamp)
+            return response
+        self.plans += 1
+        response.plan = codec.encode_path(path, stamp)
+        self._plan_pub.publish(response.plan)
+        return response
+
+    @staticmethod
+    def _scan_points(scan_msg, start: np.ndarray) -> np.ndarray:
+        """Scan hits in the map frame seen from the request's start pose (Observation.scan_points,
+        exactly as the headless loop computes them)."""
+        sc = codec.decode_scan(scan_msg)
+        obs = Observation(stamp=sc.stamp, pose=start, velocity=np.zeros(2), scan=sc.ranges, angle_min=sc.angle_min,
+                          angle_increment=sc.angle_increment, range_max=sc.range_max, goal=start[:2],
+                          range_min=sc.range_min)
+        return obs.scan_points()
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_node(GlobalPlannerNode, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
