@@ -1,0 +1,314 @@
+"""Dynamic Window Approach (Fox, Burgard, Thrun 1997) on the lidar scan.
+
+Each call: the dynamic window is the set of (v, w) reachable from the current velocity
+within one control step under the acceleration limits of params/robot.yaml, intersected with
+the velocity limits. A grid of (v, w) samples in that window is forward-simulated as
+constant-velocity arcs over ``sim_time``; each arc is scored on
+
+- heading: angle between the arc's final heading and the bearing to the subgoal,
+- goal: distance still to go along the local plan (which ends at the subgoal) from the arc's end,
+- path: distance from the arc's end to the local plan,
+- clearance: distance of the robot disc to the nearest scan point, over the whole swept arc
+  (computed exactly for the continuous arc, not at sampled points) and at the arc's end,
+- speed: how far v is below v_max,
+
+and the cheapest admissible arc's (v, w) is the command. An arc is admissible when the robot
+can brake to a stop before it comes within ``safety_margin`` of a scan hit (Fox et al.'s
+admissible velocities, with the exact arc length to first contact). Inside
+the margin already (an infeasible start) the robot may only move in ways that do not bring it
+closer, and turns on the spot towards open space when it must. Everything is computed in the
+robot frame (x forward), vectorised over samples; the planner sees only the scan, never the map.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from arena_planners.base import LocalPlanner, register
+from arena_sim.params import param
+from arena_sim.types import Observation
+
+PLAN_SPACING = 0.1  # [m] resolution of the local plan for the path and goal costs
+THIN_CELL = 0.08  # [m] scan hits are thinned to one per cell of this size for the clearance ...
+EXACT_RANGE = 0.3  # [m] ... except those within radius + margin + this of the robot
+ESCAPE_SLACK = 0.02  # [m] how much closer an arc may get while the robot is inside the margin
+ESCAPE_OVERTURN = 0.3  # [rad] turn past abeam of the nearest hit before driving out
+
+
+@dataclass(frozen=True)
+class DWAParams:
+    v_samples: int = param(9, 2, 101, help="linear velocity samples across the dynamic window")
+    w_samples: int = param(15, 3, 201, help="angular velocity samples across the dynamic window")
+    sim_time: float = param(2.0, 0.2, 10.0, help="forward-simulation horizon of each arc [s]")
+    safety_margin: float = param(0.05, 0.0, 1.0, help="arcs on which the robot cannot stop before coming this close (disc to scan hit) are inadmissible [m]")
+    clearance_max: float = param(0.5, 0.01, 5.0, help="clearance beyond the margin at which the clearance cost is zero [m]")
+    forward_point_distance: float = param(0.3, 0.0, 5.0, help="the path cost is taken this far ahead of each arc's end [m]")
+    weight_heading: float = param(0.4, 0.0, 100.0, help="weight of the heading-to-subgoal cost")
+    weight_goal: float = param(1.0, 0.0, 100.0, help="weight of the distance-to-go along the local plan")
+    weight_path: float = param(0.6, 0.0, 100.0, help="weight of the distance from the local plan")
+    weight_clearance: float = param(1.5, 0.0, 100.0, help="weight of the obstacle clearance cost")
+    weight_speed: float = param(0.2, 0.0, 100.0, help="weight of the speed cost (prefer fast arcs)")
+
+
+def dynamic_window(v0: float, w0: float, robot, dt: float) -> tuple[float, float, float, float]:
+    """(v_lo, v_hi, w_lo, w_hi): velocities reachable within ``dt`` from (v0, w0), inside the limits."""
+    v_lo = float(np.clip(v0 - robot.acc_v * dt, robot.v_min, robot.v_max))
+    v_hi = float(np.clip(v0 + robot.acc_v * dt, robot.v_min, robot.v_max))
+    w_lo = float(np.clip(w0 - robot.acc_w * dt, -robot.w_max, robot.w_max))
+    w_hi = float(np.clip(w0 + robot.acc_w * dt, -robot.w_max, robot.w_max))
+    return v_lo, v_hi, w_lo, w_hi
+
+
+def _samples(lo: float, hi: float, n: int) -> np.ndarray:
+    """n evenly spaced values in [lo, hi], plus 0 when it lies inside (straight arcs, stopping)."""
+    s = np.linspace(lo, hi, n)
+    if lo < 0.0 < hi:
+        s = np.union1d(s, [0.0])
+    return s
+
+
+def arc_ends(v: np.ndarray, w: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pose (x, y, theta) after ``t`` seconds of constant (v, w) from the origin heading +x."""
+    th = w * t
+    small = np.abs(w) < 1e-9
+    w_safe = np.where(small, 1.0, w)
+    x = np.where(small, v * t, v * np.sin(th) / w_safe)
+    y = np.where(small, 0.0, v * (1.0 - np.cos(th)) / w_safe)
+    return x, y, th
+
+
+def arc_geometry(v: np.ndarray, w: np.ndarray, t: float, pts: np.ndarray, contact_radius: float):
+    """Exact geometry of the robot centre's path under constant (v, w) (S,) for ``t`` seconds
+    from the origin heading +x, against points ``pts`` (M, 2) (robot frame, metres).
+
+    Returns three (S,) arrays: the smallest distance from any point to the path, the smallest
+    distance from any point to the path's end, and the path length travelled before the centre
+    first comes within ``contact_radius`` of a point (inf if it does not within ``t``; points
+    already that close at the start are the caller's to handle).
+
+    A point whose angle about the arc's centre lies inside the swept angle is |dist to centre
+    - |R|| from the arc, and any point is at most as far as the arc's ends. The path enters a
+    point's contact disc at the swept angle (its angle) - (the half-angle from the law of
+    cosines). Written with sqrt/arctan2 and masks rather than hypot/mod/where (slow here).
+    """
+    m = contact_radius
+    if len(pts) == 0:
+        return np.full(v.shape, np.inf), np.full(v.shape, np.inf), np.full(v.shape, np.inf)
+    x1, y1, _ = arc_ends(v, w, t)
+    px, py = pts[None, :, 0], pts[None, :, 1]
+    d_start = np.sqrt(px * px + py * py).min()
+    ex, ey = px - x1[:, None], py - y1[:, None]
+    d_end = np.sqrt(ex * ex + ey * ey).min(axis=1)
+    clear = np.minimum(d_end, d_start)
+    contact = np.full(v.shape, np.inf)
+    curved = np.abs(w) >= 1e-9
+    s = ~curved
+    if s.any():  # straight: the segment 0 -> L along +x (mirrored when driving backwards)
+        sgn = np.where(v[s, None] < 0, -1.0, 1.0)
+        qx, length = px * sgn, np.abs(v[s, None]) * t
+        dx = qx - np.clip(qx, 0.0, length)
+        clear[s] = np.sqrt(dx * dx + py * py).min(axis=1)
+        with np.errstate(invalid="ignore"):
+            s_in = qx - np.sqrt(m * m - py * py)  # nan where the line misses the disc
+        hit = (s_in >= 0) & (s_in <= length)
+        contact[s] = np.where(hit, s_in, np.inf).min(axis=1)
+    if curved.any():
+        wc = w[curved, None]
+        r = v[curved, None] / wc  # signed turning radius; centre (0, r); angle about it grows at rate w
+        rho = np.abs(r)
+        a0 = np.where(r >= 0, -0.5 * np.pi, 0.5 * np.pi)
+        dy = py - r
+        delta = (np.arctan2(dy, px) - a0) * np.sign(wc)  # swept angle at the point, in (-3pi/2, 3pi/2)
+        delta += (delta < 0) * (2 * np.pi)
+        sweep = np.abs(wc) * t
+        rc = np.sqrt(px * px + dy * dy)
+        ring = np.abs(rc - rho)  # distance to the full circle of the path
+        meets = (ring < m) & (rho > 1e-9)
+        clear[curved] = np.minimum(clear[curved], np.where(delta <= sweep, ring, np.inf).min(axis=1))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gamma = np.arccos(np.clip((rho * rho + rc * rc - m * m) / (2 * rho * rc), -1.0, 1.0))
+        phi = delta - gamma
+        phi += (phi < 0) * (2 * np.pi)
+        hit = meets & (phi <= sweep)
+        contact[curved] = np.where(hit, rho * phi, np.inf).min(axis=1)
+    return clear, d_end, contact
+
+
+def thin_points(pts: np.ndarray, cell: float) -> np.ndarray:
+    """One point per ``cell``-sized square (the first in scan order).
+
+    Distances to a surface sampled every ``cell`` metres change by about cell^2 / (8 d),
+    under a millimetre at the robot radius for 5 cm, while the point count drops several-fold.
+    """
+    if len(pts) < 2:
+        return pts
+    key = np.floor(pts / cell).astype(np.int64)
+    _, first = np.unique(key[:, 0] * 1_000_003 + key[:, 1], return_index=True)
+    return pts[np.sort(first)]
+
+
+def project_on_polyline(p: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distance [m] of points p (S, 2) to the polyline ``line`` (N, 2), and the arc length [m]
+    along the polyline of each point's nearest foot."""
+    if len(line) == 1:
+        return np.linalg.norm(p - line[0], axis=1), np.zeros(len(p))
+    a, e = line[:-1], np.diff(line, axis=0)
+    ee = np.maximum((e * e).sum(1), 1e-12)
+    s = np.clip(((p[:, None, :] - a[None]) * e[None]).sum(2) / ee[None], 0.0, 1.0)
+    foot = a[None] + s[..., None] * e[None]
+    d2 = ((p[:, None, :] - foot) ** 2).sum(2)
+    seg = np.argmin(d2, axis=1)
+    rows = np.arange(len(p))
+    start = np.concatenate([[0.0], np.cumsum(np.sqrt(ee))])[:-1]
+    return np.sqrt(d2[rows, seg]), start[seg] + s[rows, seg] * np.sqrt(ee[seg])
+
+
+def resample_polyline(line: np.ndarray, spacing: float) -> np.ndarray:
+    """Points every ``spacing`` metres along ``line`` (N, 2), both ends kept."""
+    line = np.asarray(line, float).reshape(-1, 2)
+    if len(line) < 2:
+        return line
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(line, axis=0), axis=1))])
+    if s[-1] <= spacing:
+        return line[[0, -1]]
+    q = np.linspace(0.0, s[-1], int(np.ceil(s[-1] / spacing)) + 1)
+    return np.stack([np.interp(q, s, line[:, 0]), np.interp(q, s, line[:, 1])], axis=1)
+
+
+def to_robot_frame(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """Map-frame points (..., 2) -> robot frame (x forward, y left)."""
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    d = np.asarray(xy, float) - pose[:2]
+    return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
+
+
+def scan_points_robot(obs: Observation) -> np.ndarray:
+    """Finite scan hits in the robot frame (M, 2)."""
+    r = obs.scan.astype(np.float64)
+    ang = obs.angle_min + obs.angle_increment * np.arange(r.size)
+    ok = np.isfinite(r) & (r <= obs.range_max) & (r >= obs.range_min)
+    return np.stack([r[ok] * np.cos(ang[ok]), r[ok] * np.sin(ang[ok])], axis=1)
+
+
+@register("dwa")
+class DWAPlanner(LocalPlanner):
+    """Sampling-based DWA; see the module docstring. Commands stay inside the dynamic window."""
+
+    Params = DWAParams
+
+    def __init__(self, robot, params=None):
+        super().__init__(robot, params)
+        self._reach = max(robot.v_max * self.params.sim_time, 1e-3)
+
+    def compute(self, obs: Observation) -> tuple[float, float]:
+        p, robot = self.params, self.robot
+        v_lo, v_hi, w_lo, w_hi = dynamic_window(float(obs.velocity[0]), float(obs.velocity[1]), robot,
+                                                robot.control_dt)
+        vs, ws = _samples(v_lo, v_hi, p.v_samples), _samples(w_lo, w_hi, p.w_samples)
+        v, w = (a.ravel() for a in np.meshgrid(vs, ws, indexing="ij"))
+        x, y, th = arc_ends(v, w, p.sim_time)
+
+        # Clearances are capped where they stop mattering (radius + margin + clearance_max);
+        # hits farther than any arc can come within that cap are dropped first.
+        pts = scan_points_robot(obs)
+        margin = robot.radius + p.safety_margin
+        cap = margin + p.clearance_max
+        r2 = np.einsum("ij,ij->i", pts, pts)
+        keep = r2 <= (float(np.max(np.abs(v))) * p.sim_time + cap) ** 2
+        near, r2 = pts[keep], r2[keep]
+        dmin = d_end = np.full(v.shape, cap)
+        contact = np.full(v.shape, np.inf)
+        d_now, near_bearing = cap, 0.0
+        admissible = np.ones(v.shape, bool)
+        if len(near):
+            i_near = int(np.argmin(r2))
+            d_now = min(float(np.sqrt(r2[i_near])), cap)
+            near_bearing = float(np.arctan2(near[i_near, 1], near[i_near, 0]))
+            # Far hits are thinned (cost), near ones kept exact: a thinned corner can be off by
+            # a cell, which matters only where contact is close.
+            close = r2 <= (margin + EXACT_RANGE) ** 2
+            thin = np.vstack([near[close], thin_points(near[~close], THIN_CELL)])
+            inside = np.einsum("ij,ij->i", thin, thin) < margin * margin
+            dmin, d_end, contact = arc_geometry(v, w, p.sim_time, thin[~inside], margin)
+            if inside.any():
+                # Inside the margin already (infeasible start): arcs may get at most ESCAPE_SLACK
+                # closer to those hits (never nearer contact than ESCAPE_SLACK / 2), so the
+                # robot can drive out; already in contact, they may not get closer at all.
+                d_in, e_in, _ = arc_geometry(v, w, p.sim_time, thin[inside], margin)
+                threshold = min(max(d_now - ESCAPE_SLACK, robot.radius + 0.5 * ESCAPE_SLACK), d_now - 1e-9)
+                admissible &= d_in >= threshold
+                dmin, d_end = np.minimum(dmin, d_in), np.minimum(d_end, e_in)
+            dmin, d_end = np.minimum(dmin, cap), np.minimum(d_end, cap)
+        # Fox et al.'s admissible velocities: the robot must be able to stop before it comes
+        # within the margin of a hit, after this control step at the commanded speed.
+        stop = np.abs(v) * robot.control_dt + v * v / (2.0 * robot.acc_v)
+        admissible &= contact >= stop
+        if not admissible.any():
+            # Nothing is admissible: brake as hard as the window allows, keeping most clearance.
+            best = np.lexsort((np.abs(v), -np.round(dmin, 6)))[0]
+            return float(v[best]), float(w[best])
+        if not (admissible & (v > 1e-9)).any():
+            return self._turn_away(obs, v, w, admissible, near_bearing)
+
+        goal = to_robot_frame(obs.subgoal, obs.pose)
+        end = np.stack([x, y], 1)
+        to_goal = goal[None, :] - end
+        goal_dist = np.linalg.norm(to_goal, axis=1)
+        bearing = np.arctan2(to_goal[:, 1], to_goal[:, 0]) - th
+        heading = np.abs(np.arctan2(np.sin(bearing), np.cos(bearing))) / np.pi
+        heading *= np.minimum(goal_dist / self._reach, 1.0)  # the bearing is meaningless at the goal
+        # Goal cost: the distance still to go along the local plan (ending at the subgoal) from
+        # the arc end's foot on it, not the straight line that would pull through walls.
+        plan = self._plan(obs)
+        plan_r = to_robot_frame(plan, obs.pose)
+        _, along = project_on_polyline(end, plan_r)
+        to_go = np.sum(np.linalg.norm(np.diff(plan, axis=0), axis=1)) - along
+        # Path cost: distance to the local plan of a point ahead of the arc's end (as Nav2's
+        # DWB aligns to the path), so turning on the spot towards the plan scores better than
+        # staying put; the point draws in near the subgoal, where the plan ends.
+        ahead = np.minimum(p.forward_point_distance, goal_dist)[:, None]
+        path, _ = project_on_polyline(end + ahead * np.stack([np.cos(th), np.sin(th)], 1), plan_r)
+        # The clearance cost keeps its slope inside the margin, and the arc end's clearance
+        # counts too, so arcs leading out of the margin win there.
+        span = p.safety_margin + p.clearance_max
+        free = 0.5 * (np.clip(dmin - robot.radius, 0.0, span) + np.clip(d_end - robot.radius, 0.0, span))
+        cost = (p.weight_heading * heading
+                + p.weight_goal * to_go / self._reach
+                + p.weight_path * path / self._reach
+                + p.weight_clearance * (1.0 - free / span)
+                + p.weight_speed * (robot.v_max - v) / max(robot.v_max - robot.v_min, 1e-9))
+        cost[~admissible] = np.inf
+        best = int(np.argmin(cost))
+        return float(v[best]), float(w[best])
+
+    @staticmethod
+    def _plan(obs: Observation) -> np.ndarray:
+        """The local plan resampled every PLAN_SPACING metres, ending at the subgoal (map frame)."""
+        plan = obs.local_plan if obs.local_plan is not None and len(obs.local_plan) else obs.pose[None, :2]
+        plan = np.asarray(plan, float).reshape(-1, 2)
+        if np.linalg.norm(plan[-1] - obs.subgoal) > 1e-6:
+            plan = np.vstack([plan, obs.subgoal])
+        return resample_polyline(plan, PLAN_SPACING)
+
+    def _turn_away(self, obs, v, w, admissible, near_bearing) -> tuple[float, float]:
+        """Recovery when no admissible arc moves forward (blocked at, or inside, the margin).
+
+        Every arc starts tangent to the heading, so the robot turns on the spot until the
+        nearest hit lies abeam (plus ESCAPE_OVERTURN), away from it, towards the side of the
+        local plan when it is dead ahead; the turn rate follows a braking profile so it stops
+        near that heading. Greedy arc scoring alone would keep facing the subgoal and freeze.
+        """
+        if abs(near_bearing) > 0.1:
+            side = -np.sign(near_bearing)
+        else:
+            rel = to_robot_frame(self._plan(obs), obs.pose)
+            far = np.linalg.norm(rel, axis=1) > 0.3
+            side = 1.0 if rel[np.argmax(far) if far.any() else -1, 1] >= 0 else -1.0
+        turn = near_bearing + side * (0.5 * np.pi + ESCAPE_OVERTURN)  # heading change [rad]
+        # Half the limits: the arc scoring takes over as soon as an arc opens and must be able
+        # to stop the turn within a few steps.
+        w_des = np.sign(turn) * min(0.5 * self.robot.w_max, np.sqrt(self.robot.acc_w * abs(turn)))
+        still = admissible & (np.abs(v) <= 1e-9)
+        best = int(np.argmin(np.where(still if still.any() else admissible, np.abs(w - w_des), np.inf)))
+        return float(v[best]), float(w[best])
