@@ -34,14 +34,15 @@ def ray_wall(dist, ox, oy, res, px, py, dx, dy, tmax):
     nothing is hit within ``tmax``.
     """
     h, w = dist.shape
+    inv = 1.0 / res
     t = 0.0
     while t <= tmax:
-        fx = (px + t * dx - ox) / res
-        fy = (py + t * dy - oy) / res
-        ix = int(math.floor(fx))
-        iy = int(math.floor(fy))
-        if ix < 0 or iy < 0 or ix >= w or iy >= h:
+        fx = (px + t * dx - ox) * inv
+        fy = (py + t * dy - oy) * inv
+        if fx < 0.0 or fy < 0.0 or fx >= w or fy >= h:
             return t
+        ix = int(fx)
+        iy = int(fy)
         d = dist[iy, ix]
         if d > 2.0 * res:
             # The field at a cell centre under-estimates the distance from any point of the
@@ -111,42 +112,63 @@ def ray_circle(px, py, dx, dy, cx, cy, r):
     return t0 if t0 > 0.0 else 0.0
 
 
+def beam_table(beams: int) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin of the beam angles in the robot frame, (beams,) each."""
+    a = ANGLE_MIN + angle_increment(beams) * np.arange(beams)
+    return np.cos(a), np.sin(a)
+
+
 @njit(cache=True)
-def scan_into(out, dist, ox, oy, res, px, py, th, range_max, obs, n_obs, near):
+def scan_into(out, dist, ox, oy, res, px, py, th, range_max, obs, n_obs, ca, sa, tbuf):
     """Fill ``out`` (beams,) float32 with ranges from pose (px, py, th).
 
     ``obs`` is (K, 5) [x, y, vx, vy, radius] of which the first ``n_obs`` rows are live;
-    ``near`` is an int64 scratch array of length >= K.
+    ``ca``, ``sa`` come from ``beam_table``; ``tbuf`` is a float64 scratch of length beams.
     """
     beams = out.shape[0]
     inc = 2.0 * math.pi / beams
-    # Cull obstacles that no beam can reach.
-    m = 0
+    c = math.cos(th)
+    s = math.sin(th)
+    for i in range(beams):
+        dx = c * ca[i] - s * sa[i]
+        dy = s * ca[i] + c * sa[i]
+        tbuf[i] = ray_wall(dist, ox, oy, res, px, py, dx, dy, range_max)
+    # Each obstacle is tested only against the beams within its angular extent (+1 beam).
     for k in range(n_obs):
         ddx = obs[k, 0] - px
         ddy = obs[k, 1] - py
-        lim = range_max + obs[k, 4]
-        if ddx * ddx + ddy * ddy <= lim * lim:
-            near[m] = k
-            m += 1
+        r = obs[k, 4]
+        dd = math.sqrt(ddx * ddx + ddy * ddy)
+        if dd - r > range_max:
+            continue
+        if dd <= r:
+            lo = 0
+            hi = beams - 1
+        else:
+            half = math.asin(r / dd)
+            centre = math.atan2(ddy, ddx) - th - ANGLE_MIN
+            lo = int(math.floor((centre - half) / inc)) - 1
+            hi = int(math.ceil((centre + half) / inc)) + 1
+            if hi - lo >= beams:
+                lo = 0
+                hi = beams - 1
+        for j in range(lo, hi + 1):
+            i = j % beams
+            dx = c * ca[i] - s * sa[i]
+            dy = s * ca[i] + c * sa[i]
+            tc = ray_circle(px, py, dx, dy, obs[k, 0], obs[k, 1], r)
+            if tc < tbuf[i]:
+                tbuf[i] = tc
     for i in range(beams):
-        a = th + (-math.pi + i * inc)
-        dx = math.cos(a)
-        dy = math.sin(a)
-        t = ray_wall(dist, ox, oy, res, px, py, dx, dy, range_max)
-        for j in range(m):
-            k = near[j]
-            tc = ray_circle(px, py, dx, dy, obs[k, 0], obs[k, 1], obs[k, 4])
-            if tc < t:
-                t = tc
-        out[i] = np.float32(t) if t <= range_max else np.float32(np.inf)
+        out[i] = np.float32(tbuf[i]) if tbuf[i] <= range_max else np.float32(np.inf)
 
 
 def scan(world, pose, beams: int = 360, range_max: float = 3.5, obstacles: np.ndarray | None = None) -> np.ndarray:
     """One scan of ``world`` from ``pose`` (x, y, theta) with optional (k, 5) obstacles; float32 (beams,)."""
     obs = np.zeros((0, 5)) if obstacles is None else np.ascontiguousarray(obstacles, dtype=np.float64).reshape(-1, 5)
     out = np.empty(beams, dtype=np.float32)
+    ca, sa = beam_table(beams)
     scan_into(out, world.distance, float(world.origin[0]), float(world.origin[1]), float(world.resolution),
               float(pose[0]), float(pose[1]), float(pose[2]), float(range_max), obs, obs.shape[0],
-              np.empty(max(obs.shape[0], 1), dtype=np.int64))
+              ca, sa, np.empty(beams))
     return out

@@ -25,7 +25,7 @@ from numba import njit, prange
 from arena_sim import obstacles as obstacles_mod
 from arena_sim.collisions import block_motion, contact_update, wall_clearance
 from arena_sim.episodes import draw_start_goal
-from arena_sim.lidar import ANGLE_MIN, angle_increment, scan_into
+from arena_sim.lidar import ANGLE_MIN, angle_increment, beam_table, scan_into
 from arena_sim.params import PARAMS_DIR, load_params, param
 from arena_sim.robot import clip_command, integrate, limits_array
 from arena_sim.scenario import Scenario
@@ -62,7 +62,7 @@ class SimParams:
 
 # --- compiled step ------------------------------------------------------------------------
 @njit(cache=True)
-def _step_world(i, cmd, lim, fp, ip, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m,
+def _step_world(i, cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m,
                 running, status, wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi, wdir,
                 active, trig, obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new):
     radius, range_max, goal_radius, release, wander, dt = fp[0], fp[1], fp[2], fp[3], fp[4], fp[5]
@@ -110,8 +110,8 @@ def _step_world(i, cmd, lim, fp, ip, dstack, slot, geo, pose, vel, goal, stamp, 
             new_obs[i, k] = True
             n_new[i] += 1
     # Lidar.
-    near = np.empty(max(no, 1), dtype=np.int64)
-    scan_into(scan[i], dist, ox, oy, res, bx, by, nth, range_max, obs[i], no, near)
+    scan_into(scan[i], dist, ox, oy, res, bx, by, nth, range_max, obs[i], no, beam_cos, beam_sin,
+              np.empty(scan.shape[1]))
     steps[i] += 1
     stamp[i] += dt_ns
     if record:
@@ -135,22 +135,22 @@ def _step_world(i, cmd, lim, fp, ip, dstack, slot, geo, pose, vel, goal, stamp, 
 
 
 @njit(cache=True)
-def _step_serial(cmd, lim, fp, ip, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m, running, status,
+def _step_serial(cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m, running, status,
                  wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi, wdir, active, trig,
                  obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new):
     for i in range(pose.shape[0]):
-        _step_world(i, cmd, lim, fp, ip, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m, running,
+        _step_world(i, cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m, running,
                     status, wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi, wdir, active, trig,
                     obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new)
 
 
 @njit(cache=True, parallel=True)
-def _step_parallel(cmd, lim, fp, ip, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m, running, status,
+def _step_parallel(cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m, running, status,
                    wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi, wdir, active, trig,
                    obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new):
     # Worlds are independent: each iteration touches only row i, so the result equals the serial loop.
     for i in prange(pose.shape[0]):
-        _step_world(i, cmd, lim, fp, ip, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m, running,
+        _step_world(i, cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m, running,
                     status, wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi, wdir, active, trig,
                     obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new)
 
@@ -198,6 +198,7 @@ class BatchedSimulation:
         self.parallel = (self.n > 1) if parallel is None else bool(parallel)
         self.beams = robot.lidar_beams
         self.angle_increment = angle_increment(self.beams)
+        self._beam_cos, self._beam_sin = beam_table(self.beams)
         self._lim = limits_array(robot)
         self._fp = np.array([robot.radius, robot.lidar_range_max, params.goal_radius, params.contact_release,
                              params.obstacle_wander_range, robot.control_dt])
@@ -355,7 +356,7 @@ class BatchedSimulation:
         w = world
         scan_into(self.scan[i], self._dstack[self._slot[i]], w.origin[0], w.origin[1], w.resolution,
                   start[0], start[1], start[2], self.robot.lidar_range_max, self._obs[i], k,
-                  np.empty(max(k, 1), dtype=np.int64))
+                  self._beam_cos, self._beam_sin, np.empty(self.beams))
         event = {"schema": SCHEMA, "type": "episode_start", "episode": int(episode), "scenario": scenario.name,
                  "seed": seed_json(ss), "start": [float(v) for v in start], "goal": [float(v) for v in goal],
                  "stamp": int(self.stamp[i])}
@@ -383,7 +384,7 @@ class BatchedSimulation:
         if cmd.shape != (self.n, 2):
             raise ValueError(f"cmd must have shape ({self.n}, 2), got {cmd.shape}")
         fn = _step_parallel if self.parallel else _step_serial
-        fn(np.ascontiguousarray(cmd), self._lim, self._fp, self._ip, self._dstack, self._slot, self._geo, self.pose,
+        fn(np.ascontiguousarray(cmd), self._lim, self._fp, self._ip, self._beam_cos, self._beam_sin, self._dstack, self._slot, self._geo, self.pose,
            self.vel, self.goal, self.stamp, self.steps, self.path_m, self.running, self.status, self.wall_contact,
            self.n_obs, self._obs, self._speed, self._kind, self._target, self._prev, self._wp, self._nwp, self._wpi,
            self._wdir, self._active, self._trig, self._obs_contact, self._rbuf, self._rpos, self._traj, self.scan,
