@@ -76,17 +76,19 @@ class RosHarness:
 class Probe(Node):
     """Scripted peer: ``pub(topic, msg)`` on any topic of the table, records received messages."""
 
-    def __init__(self, context: Context, listen: tuple[str, ...] = ()):
+    def __init__(self, context: Context, listen: tuple[str, ...] = (), extra_topics: dict | None = None):
         super().__init__("probe", context=context)
+        self.topics = dict(codec.TOPICS)
+        self.topics.update(extra_topics or {})  # name -> codec.Topic, for topics outside the table
         self.pubs = {}
         self.received: dict[str, list] = {t: [] for t in listen}
         for topic in listen:
-            self.create_subscription(codec.TOPICS[topic].msg_type, topic,
-                                     lambda m, t=topic: self.received[t].append(m), codec.qos_for(topic))
+            self.create_subscription(self.topics[topic].msg_type, topic,
+                                     lambda m, t=topic: self.received[t].append(m), self.topics[topic].qos)
 
     def publisher(self, topic: str):
         if topic not in self.pubs:
-            self.pubs[topic] = self.create_publisher(codec.TOPICS[topic].msg_type, topic, codec.qos_for(topic))
+            self.pubs[topic] = self.create_publisher(self.topics[topic].msg_type, topic, self.topics[topic].qos)
         return self.pubs[topic]
 
     def pub(self, topic: str, msg) -> None:
