@@ -478,8 +478,9 @@ class Simulation:
         return int(self._b.episode[0])
 
     def reset(self, seed, episode: int = 0) -> tuple[Observation, list[dict]]:
+        out = self._b.reset_world(0, seed, episode=episode)
         self._has_episode = True
-        return self._b.reset_world(0, seed, episode=episode)
+        return out
 
     def step(self, v: float, w: float) -> tuple[Observation, list[dict]]:
         if not self._has_episode or self._b.done[0]:
