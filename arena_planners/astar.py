@@ -56,6 +56,8 @@ class AStarParams:
     snap_distance: float = param(1.0, 0.0, 20.0,
                                  help="farthest a start (or goal) inside the inflation is moved to free space [m]")
     snap_goal: bool = param(True, help="snap a goal inside the inflation to the nearest free cell (else error)")
+    jump_points: bool = param(True, help="search over jump points (Harabor & Grastien): the same optimal cost as "
+                                         "plain A*, far fewer heap operations")
 
     @classmethod
     def load(cls, path: str | Path = PARAMS_FILE, overrides: dict | None = None) -> "AStarParams":
@@ -66,10 +68,11 @@ class AStarParams:
 
 @nb.njit(cache=True, error_model='numpy')
 def _heap_push(keys, vals, size, key, v):
-    """Binary min-heap insert (sift up with a hole); returns the new size."""
+    """4-ary min-heap insert (sift up with a hole); returns the new size. Four children per
+    node halve the depth of a binary heap, which pays in pops, the A* hot spot."""
     i = size
     while i > 0:
-        p = (i - 1) >> 1
+        p = (i - 1) >> 2
         if keys[p] <= key:
             break
         keys[i] = keys[p]
@@ -88,16 +91,20 @@ def _heap_pop(keys, vals, size):
     v = vals[size]
     i = 0
     while True:
-        c = 2 * i + 1
+        c = 4 * i + 1
         if c >= size:
             break
-        if c + 1 < size and keys[c + 1] < keys[c]:
-            c += 1
-        if key <= keys[c]:
+        m = c
+        mk = keys[c]
+        for j in range(c + 1, min(c + 4, size)):
+            if keys[j] < mk:
+                mk = keys[j]
+                m = j
+        if key <= mk:
             break
-        keys[i] = keys[c]
-        vals[i] = vals[c]
-        i = c
+        keys[i] = mk
+        vals[i] = vals[m]
+        i = m
     keys[i] = key
     vals[i] = v
     return size
@@ -119,18 +126,61 @@ def _key(f, h):
 
 
 @nb.njit(cache=True, error_model='numpy')
-def _astar_kernel(blocked, sx, sy, gx, gy):
-    """A* from cell (sx, sy) to (gx, gy). Returns (flat cell indices start..goal, cost in cells);
-    an empty array and inf when the goal cannot be reached."""
+def _padded(blocked):
+    """Cell states with a one-cell blocked border (no bounds checks in the inner loops):
+    0 blocked, 1 free, 2 closed (a free cell A* has expanded). Returns (states, padded width)."""
     h_, w_ = blocked.shape
-    # A one-cell blocked border removes every bounds check from the inner loop.
     pw = w_ + 2
-    n = (h_ + 2) * pw
-    free = np.zeros(n, np.uint8)
+    free = np.zeros((h_ + 2) * pw, np.uint8)
     for iy in range(h_):
         row = (iy + 1) * pw + 1
         for ix in range(w_):
             free[row + ix] = blocked[iy, ix] == 0
+    return free, pw
+
+
+@nb.njit(cache=True, error_model='numpy')
+def _unpack_path(parent, start, goal, pw, w_):
+    """Flat unpadded cell indices start..goal from the parent links; links longer than one
+    step (jump points) are filled with the straight or diagonal cells between them."""
+    count = 1
+    c = goal
+    while c != start:
+        p = parent[c]
+        cy, py = c // pw, p // pw
+        count += max(abs(c - cy * pw - (p - py * pw)), abs(cy - py))
+        c = p
+    out = np.empty(count, np.int64)
+    i = count - 1
+    c = goal
+    while True:
+        cy = c // pw
+        cx = c - cy * pw
+        out[i] = (cy - 1) * w_ + (cx - 1)
+        if c == start:
+            break
+        p = parent[c]
+        py = p // pw
+        px = p - py * pw
+        sx = 1 if px > cx else (-1 if px < cx else 0)
+        sy = 1 if py > cy else (-1 if py < cy else 0)
+        for _ in range(max(abs(px - cx), abs(py - cy)) - 1):
+            cx += sx
+            cy += sy
+            i -= 1
+            out[i] = (cy - 1) * w_ + (cx - 1)
+        i -= 1
+        c = p
+    return out
+
+
+@nb.njit(cache=True, error_model='numpy')
+def _astar_kernel(blocked, sx, sy, gx, gy):
+    """A* from cell (sx, sy) to (gx, gy). Returns (flat cell indices start..goal, cost in cells);
+    an empty array and inf when the goal cannot be reached."""
+    w_ = blocked.shape[1]
+    free, pw = _padded(blocked)
+    n = free.size
     g = np.full(n, np.inf)
     parent = np.full(n, -1, np.int32)
     cap = 1 << 14
@@ -151,23 +201,21 @@ def _astar_kernel(blocked, sx, sy, gx, gy):
         cur = vals[0]
         size = _heap_pop(keys, vals, size)
         if free[cur] == 2:
-            continue  # stale entry (lazy deletion); 2 marks a closed cell
+            continue  # stale entry (lazy deletion)
         free[cur] = 2
         if cur == goal:
             found = True
             break
         gc = g[cur]
-        # Offsets to the goal in padded coordinates, for the heuristic.
         cy = cur // pw
-        tx = gx + 1 - (cur - cy * pw)
+        tx = gx + 1 - (cur - cy * pw)  # offset to the goal, for the heuristic
         ty = gy + 1 - cy
         for k in range(8):
             nidx = cur + offs[k]
             if free[nidx] != 1:
                 continue
             if k >= 4:
-                # No corner cutting: both orthogonal neighbours of a diagonal step are free
-                # (closed cells are free cells too).
+                # No corner cutting: both orthogonal neighbours of a diagonal step are free.
                 if free[cur + offs[oa[k]]] == 0 or free[cur + offs[ob[k]]] == 0:
                     continue
                 ng = gc + 1.4142135623730951
@@ -187,18 +235,135 @@ def _astar_kernel(blocked, sx, sy, gx, gy):
                 size = _heap_push(keys, vals, size, _key(ng + hn, hn), nidx)
     if not found:
         return np.empty(0, np.int64), np.inf
-    count = 1
-    c = goal
-    while c != start:
-        c = parent[c]
-        count += 1
-    out = np.empty(count, np.int64)
-    c = goal
-    for i in range(count - 1, -1, -1):
-        cy = c // pw
-        out[i] = (cy - 1) * w_ + (c - cy * pw - 1)  # back to the unpadded flat index
-        c = parent[c]
-    return out, g[goal]
+    return _unpack_path(parent, start, goal, pw, w_), g[goal]
+
+
+@nb.njit(cache=True, error_model='numpy')
+def _jump_straight(free, cur, d, side, goal):
+    """From ``cur`` step by ``d`` (an orthogonal offset) until a wall (-1), the goal, or a
+    cell with a forced neighbour on either side (offset ``side``): a free side cell whose
+    diagonal from the previous cell was a corner cut."""
+    while True:
+        prev = cur
+        cur += d
+        if free[cur] == 0:
+            return -1
+        if cur == goal:
+            return cur
+        if (free[cur + side] != 0 and free[prev + side] == 0) or (free[cur - side] != 0 and free[prev - side] == 0):
+            return cur
+
+
+@nb.njit(cache=True, error_model='numpy')
+def _jump(free, cur, dx, dy, pw, goal):
+    """Jump-point search step from ``cur`` in direction (dx, dy) without corner cutting
+    (Harabor & Grastien); returns the next jump point's padded index or -1."""
+    if dx == 0 or dy == 0:
+        d = dx + dy * pw
+        side = pw if dy == 0 else 1
+        return _jump_straight(free, cur, d, side, goal)
+    ox = dx
+    oy = dy * pw
+    while True:
+        if free[cur + ox] == 0 or free[cur + oy] == 0:
+            return -1  # the diagonal step would cut a corner
+        cur += ox + oy
+        if free[cur] == 0:
+            return -1
+        if cur == goal:
+            return cur
+        # A diagonal cell is a jump point when a straight jump from it finds one.
+        if _jump_straight(free, cur, ox, pw, goal) >= 0 or _jump_straight(free, cur, oy, 1, goal) >= 0:
+            return cur
+
+
+@nb.njit(cache=True, error_model='numpy')
+def _jps_kernel(blocked, sx, sy, gx, gy):
+    """A* over jump points (same graph, costs and heuristic as ``_astar_kernel``, so the same
+    optimal cost; far fewer heap operations on open floors). Same returns."""
+    w_ = blocked.shape[1]
+    free, pw = _padded(blocked)
+    n = free.size
+    g = np.full(n, np.inf)
+    parent = np.full(n, -1, np.int32)
+    cap = 1 << 12
+    keys = np.empty(cap, np.int64)
+    vals = np.empty(cap, np.int32)
+    start = (sy + 1) * pw + sx + 1
+    goal = (gy + 1) * pw + gx + 1
+    g[start] = 0.0
+    size = _heap_push(keys, vals, 0, _key(_octile(gx - sx, gy - sy), _octile(gx - sx, gy - sy)), start)
+    dirs = np.empty((8, 2), np.int64)
+    found = False
+    while size > 0:
+        cur = np.int64(vals[0])
+        size = _heap_pop(keys, vals, size)
+        if free[cur] == 2:
+            continue
+        free[cur] = 2
+        if cur == goal:
+            found = True
+            break
+        cy = cur // pw
+        cx = cur - cy * pw
+        nd = 0
+        par = parent[cur]
+        if par < 0:  # the start: every direction
+            for ddx in (-1, 0, 1):
+                for ddy in (-1, 0, 1):
+                    if ddx != 0 or ddy != 0:
+                        dirs[nd, 0] = ddx
+                        dirs[nd, 1] = ddy
+                        nd += 1
+        else:
+            py = par // pw
+            px = par - py * pw
+            dx = 1 if cx > px else (-1 if cx < px else 0)
+            dy = 1 if cy > py else (-1 if cy < py else 0)
+            # Natural successors: straight on and, after a diagonal, its two straight parts.
+            dirs[0, 0] = dx
+            dirs[0, 1] = dy
+            nd = 1
+            if dx != 0 and dy != 0:
+                dirs[1, 0] = dx
+                dirs[1, 1] = 0
+                dirs[2, 0] = 0
+                dirs[2, 1] = dy
+                nd = 3
+            else:
+                # After a straight move: both sides and the diagonals ahead (forced when the
+                # cell behind the side cell is blocked; the jump itself rejects blocked steps).
+                qx, qy = dy, dx  # a perpendicular
+                for s in (-1, 1):
+                    dirs[nd, 0] = s * qx
+                    dirs[nd, 1] = s * qy
+                    dirs[nd + 1, 0] = dx + s * qx
+                    dirs[nd + 1, 1] = dy + s * qy
+                    nd += 2
+        gc = g[cur]
+        for k in range(nd):
+            j = _jump(free, cur, dirs[k, 0], dirs[k, 1], pw, goal)
+            if j < 0 or free[j] == 2:
+                continue
+            jy = j // pw
+            jx = j - jy * pw
+            steps = max(abs(jx - cx), abs(jy - cy))
+            ng = gc + (steps * 1.4142135623730951 if dirs[k, 0] != 0 and dirs[k, 1] != 0 else float(steps))
+            if ng < g[j]:
+                g[j] = ng
+                parent[j] = cur
+                hn = _octile(gx + 1 - jx, gy + 1 - jy)
+                if size == cap:
+                    cap *= 2
+                    keys2 = np.empty(cap, np.int64)
+                    vals2 = np.empty(cap, np.int32)
+                    keys2[:size] = keys[:size]
+                    vals2[:size] = vals[:size]
+                    keys, vals = keys2, vals2
+                size = _heap_push(keys, vals, size, _key(ng + hn, hn), j)
+    if not found:
+        return np.empty(0, np.int64), np.inf
+    return _unpack_path(parent, start, goal, pw, w_), g[goal]
 
 
 @nb.njit(cache=True, error_model='numpy')
@@ -338,12 +503,13 @@ def _nearest_free(blocked, px, py, rmax):
 
 # --- grid-level API (cells) -------------------------------------------------------------
 
-def astar_grid(blocked: np.ndarray, start_cell, goal_cell) -> tuple[np.ndarray, float]:
-    """Shortest 8-connected octile path on a grid.
+def astar_grid(blocked: np.ndarray, start_cell, goal_cell, jump_points: bool = True) -> tuple[np.ndarray, float]:
+    """Shortest 8-connected octile path on a grid (no corner cutting).
 
     ``blocked``: (H, W) bool/uint8, ``blocked[iy, ix]``; ``start_cell``/``goal_cell``: (ix, iy),
-    both free. Returns ``(cells (N, 2) int64 as (ix, iy) from start to goal, cost in cells)``.
-    Raises ``PlanningError`` when the goal cannot be reached.
+    both free. ``jump_points`` picks jump-point search over plain A* (same cost; the cells of
+    equally short paths may differ). Returns ``(cells (N, 2) int64 as (ix, iy), one per step,
+    from start to goal, cost in cells)``. Raises ``PlanningError`` when the goal cannot be reached.
     """
     grid = np.ascontiguousarray(blocked, dtype=np.uint8)
     h, w = grid.shape
@@ -353,7 +519,7 @@ def astar_grid(blocked: np.ndarray, start_cell, goal_cell) -> tuple[np.ndarray, 
             raise PlanningError(f"{name} cell ({x}, {y}) is outside the {w} x {h} grid")
         if grid[y, x]:
             raise PlanningError(f"{name} cell ({x}, {y}) is blocked")
-    idx, cost = _astar_kernel(grid, sx, sy, gx, gy)
+    idx, cost = (_jps_kernel if jump_points else _astar_kernel)(grid, sx, sy, gx, gy)
     if idx.size == 0:
         raise PlanningError(f"goal cell ({gx}, {gy}) is unreachable from start cell ({sx}, {sy})")
     iy, ix = np.divmod(idx, w)
@@ -421,7 +587,8 @@ class AStarPlanner:
         g_c = (goal - org) / res
         s_cell, s_snapped = self._free_cell(world, grid, start, s_c, "start", snap=True)
         g_cell, g_snapped = self._free_cell(world, grid, goal, g_c, "goal", snap=self.params.snap_goal)
-        idx, _ = _astar_kernel(grid, s_cell[0], s_cell[1], g_cell[0], g_cell[1])
+        kernel = _jps_kernel if self.params.jump_points else _astar_kernel
+        idx, _ = kernel(grid, s_cell[0], s_cell[1], g_cell[0], g_cell[1])
         if idx.size == 0:
             raise PlanningError(
                 f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is unreachable from start ({start[0]:.2f}, {start[1]:.2f}) "

@@ -2,7 +2,8 @@
 
 Every planner searches the same inflated grid (robot radius + margin) between the same
 cells, in the same process:
-- ``arena``: ``AStarPlanner.plan`` (numba kernel + scan-free static grid from the cache + smoothing),
+- ``arena``: ``AStarPlanner.plan`` (numba kernel over jump points, or plain A*, on the cached
+  static grid, + smoothing), and the search alone (``astar_grid``),
 - ``python``: a plain-Python ``heapq`` A* on the same 8-connected octile graph (the baseline),
 - ``pyastar2d`` (C++, PyPI) when importable; its diagonal steps cost 1, so its paths are
   not octile-shortest, and it allows corner cutting.
@@ -96,17 +97,21 @@ def median_ms(fn, repeats: int) -> float:
 
 def bench_case(label, world, start_xy, goal_xy, repeats, py_repeats):
     rows = []
-    for smoothing in (True, False):
-        planner = AStarPlanner(RobotParams.load(), AStarParams(smoothing=smoothing))
+    for jps, smoothing in ((True, True), (True, False), (False, True)):
+        planner = AStarPlanner(RobotParams.load(), AStarParams(smoothing=smoothing, jump_points=jps))
         planner.plan(world, start_xy, goal_xy)  # JIT load + static-grid cache
         ms = median_ms(lambda: planner.plan(world, start_xy, goal_xy), repeats)
-        rows.append((f"arena (smoothing={'on' if smoothing else 'off'})", ms))
+        rows.append((f"arena plan ({'jump points' if jps else 'plain A*'}, "
+                     f"smoothing {'on' if smoothing else 'off'})", ms))
     blocked = planner.blocked_grid(world).astype(bool)
     s = tuple(int(v) for v in world.world_to_cell(start_xy))
     g = tuple(int(v) for v in world.world_to_cell(goal_xy))
     _, cost = astar_grid(blocked, s, g)
-    grid_ms = median_ms(lambda: astar_grid(blocked, s, g), repeats)
-    rows.append(("arena astar_grid (search only)", grid_ms))
+    _, cost_plain = astar_grid(blocked, s, g, jump_points=False)
+    assert abs(cost - cost_plain) < 1e-6 * cost
+    for jps in (True, False):
+        ms = median_ms(lambda: astar_grid(blocked, s, g, jump_points=jps), repeats)
+        rows.append((f"arena astar_grid, search only ({'jump points' if jps else 'plain A*'})", ms))
     py_cost = None
 
     def run_py():
@@ -123,9 +128,9 @@ def bench_case(label, world, start_xy, goal_xy, repeats, py_repeats):
     assert abs(py_cost - cost) < 1e-6 * max(1.0, cost), (py_cost, cost)  # same graph, same optimum
     print(f"\n{label}: grid {blocked.shape[1]} x {blocked.shape[0]}, cells {s} -> {g}, "
           f"octile cost {cost:.3f} cells (= {cost * world.resolution:.2f} m), python baseline agrees")
-    print(f"  {'planner':38s} {'median ms':>10s} {'vs python':>10s}")
+    print(f"  {'planner':52s} {'median ms':>10s} {'vs python':>10s}")
     for name, ms in rows:
-        print(f"  {name:38s} {ms:10.2f} {py_ms / ms:9.1f}x")
+        print(f"  {name:52s} {ms:10.2f} {py_ms / ms:9.1f}x")
     return rows
 
 

@@ -7,3 +7,4 @@ global_planner:
     obstacle_layer: true     # mark the current scan's hits into the grid before planning
     snap_distance: 1.0       # m: farthest a start/goal inside the inflation is moved to free space
     snap_goal: true          # false: a goal inside the inflation is a PlanningError
+    jump_points: true        # jump-point search: same optimal cost as plain A*, fewer heap operations

@@ -52,11 +52,12 @@ def check_grid_path(blocked, cells):
     return total
 
 
-@pytest.mark.parametrize("seed", range(12))
-def test_astar_cost_equals_brute_force_shortest_path(seed):
+@pytest.mark.parametrize("jump_points", [False, True])
+@pytest.mark.parametrize("seed", range(16))
+def test_astar_cost_equals_brute_force_shortest_path(seed, jump_points):
     rng = np.random.default_rng(seed)
-    h, w = rng.integers(6, 18, size=2)
-    blocked = rng.random((h, w)) < 0.3
+    h, w = rng.integers(6, 24, size=2)
+    blocked = rng.random((h, w)) < [0.1, 0.2, 0.3, 0.4][seed % 4]
     graph = octile_graph(blocked)
     free = np.argwhere(~blocked)  # (iy, ix)
     pairs = rng.choice(len(free), size=(6, 2))
@@ -67,19 +68,21 @@ def test_astar_cost_equals_brute_force_shortest_path(seed):
         best = dist[k, g[1] * w + g[0]]
         if np.isinf(best):
             with pytest.raises(PlanningError, match="unreachable"):
-                astar_grid(blocked, s, g)
+                astar_grid(blocked, s, g, jump_points)
             continue
-        cells, cost = astar_grid(blocked, s, g)
+        cells, cost = astar_grid(blocked, s, g, jump_points)
         assert tuple(cells[0]) == s and tuple(cells[-1]) == g
         assert check_grid_path(blocked, cells) == pytest.approx(cost, abs=1e-9)
         assert cost == pytest.approx(best, abs=1e-6)
 
 
-def test_astar_open_grid_diagonal_is_the_octile_distance():
+@pytest.mark.parametrize("jump_points", [False, True])
+def test_astar_open_grid_diagonal_is_the_octile_distance(jump_points):
     blocked = np.zeros((300, 200), dtype=bool)
-    cells, cost = astar_grid(blocked, (0, 0), (199, 299))
+    cells, cost = astar_grid(blocked, (0, 0), (199, 299), jump_points)
     assert cost == pytest.approx(100 + 199 * math.sqrt(2.0), abs=1e-6)
     assert len(cells) == 300  # one cell per step along the longer axis
+    assert check_grid_path(blocked, cells) == pytest.approx(cost, abs=1e-9)
 
 
 def test_segment_check_is_conservative_at_cell_corners():
