@@ -14,7 +14,9 @@ once the robot comes within ``reach_distance`` of it; no replanning after the fi
 Step order, per observation t_k (the ROS waypoint node and the headless loop alike)::
 
     reason = wg.needs_plan(pose, t_k)
-    if reason: wg.set_plan(astar.plan(world, pose[:2], goal, scan_points(t_k)), t_k)
+    if reason:
+        try: wg.set_plan(astar.plan(world, pose[:2], goal, scan_points(t_k)), t_k)
+        except PlanningError: wg.plan_failed(t_k)   # keeps the old plan, retries after t_lim
     subgoal, local_plan = wg.update(pose, t_k)
 
 Poses are (x, y[, theta]) in the ``map`` frame [m]; stamps are int nanoseconds (sim time).
@@ -135,6 +137,7 @@ class WaypointGenerator:
         self._anchor: np.ndarray | None = None  # stuck check: where the robot last moved to
         self._anchor_stamp = 0
         self._last_xy: np.ndarray | None = None
+        self._retry_after: int | None = None  # after a failed plan: no new request before this stamp
 
     def reset(self, goal_xy) -> None:
         """Start an episode towards ``goal_xy`` (m, map frame); forgets the plan."""
@@ -163,6 +166,7 @@ class WaypointGenerator:
         self._path = _Path(pts.copy())
         self._anchor = (self._last_xy if self._last_xy is not None else pts[0]).copy()
         self._anchor_stamp = int(stamp_ns)
+        self._retry_after = None
         if self.params.mode == "subsample":
             L, step = self._path.length, self.params.subsample_spacing
             arcs = np.arange(1, int(np.floor(L / step)) + 1) * step
@@ -171,10 +175,21 @@ class WaypointGenerator:
             self._samples = arcs
             self._sample_idx = 0
 
+    def plan_failed(self, stamp_ns: int) -> None:
+        """The plan asked for at ``stamp_ns`` failed (unreachable goal): keep the old plan, if
+        any, and ask again no earlier than t_lim seconds later, so an unreachable goal costs
+        one global search per t_lim rather than one per control step."""
+        self._retry_after = int(stamp_ns) + self._t_lim_ns
+
     # --- per observation --------------------------------------------------------------------
     def needs_plan(self, pose, stamp_ns: int) -> str | None:
-        """Why a global (re)plan is needed at this observation, or None."""
+        """Why a global (re)plan is needed at this observation, or None (also while waiting
+        out the t_lim back-off after ``plan_failed``)."""
         p = self._observe(pose, stamp_ns)
+        if self._retry_after is not None:
+            if int(stamp_ns) < self._retry_after:
+                return None
+            self._retry_after = None
         if self._path is None:
             return "initial"
         if self.params.mode == "subsample":

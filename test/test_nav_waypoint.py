@@ -171,3 +171,20 @@ def test_waypoint_params_file_and_bad_values(tmp_path):
     f.write_text("waypoint:\n  ros__parameters: {}\n")
     with pytest.raises(ConfigError, match="waypoint_generator"):
         WaypointParams.load(f)
+
+
+def test_failed_plan_backs_off_for_t_lim():
+    wg = WaypointGenerator(WaypointParams(t_lim=2.0))
+    wg.reset((9.0, 0.0))
+    assert wg.needs_plan((0, 0, 0), 0) == "initial"
+    wg.plan_failed(0)  # e.g. the goal is enclosed by obstacles for now
+    assert wg.needs_plan((0, 0, 0), S) is None
+    assert np.array_equal(wg.update((0, 0, 0), S)[0], [9, 0])  # drive towards the goal meanwhile
+    assert wg.needs_plan((0, 0, 0), 2 * S) == "initial"
+    wg.set_plan([[0, 0], [9, 0]], 2 * S)
+    # A failed replan keeps the old plan; a stuck robot is asked about again after t_lim.
+    assert wg.needs_plan((0.05, 0, 0), 4 * S) == "stuck"
+    wg.plan_failed(4 * S)
+    assert wg.needs_plan((0.05, 0, 0), 5 * S) is None
+    assert np.array_equal(wg.path, [[0, 0], [9, 0]])
+    assert wg.needs_plan((0.05, 0, 0), 6 * S) == "stuck"
