@@ -1,0 +1,111 @@
+"""Command lines of the evaluator: bad input is one line on stderr and exit code 2, no traceback."""
+import subprocess
+import sys
+
+import pytest
+
+from arena_eval import plots, run, suite, tables
+from arena_sim.params import REPO_ROOT
+
+
+def one_line_error(capsys, fragment):
+    err = capsys.readouterr().err.strip()
+    assert "Traceback" not in err
+    assert len(err.splitlines()) == 1, err
+    assert err.startswith("error: ") and fragment in err, err
+    return err
+
+
+BASE = ["--episodes", "1", "--obstacles", "1", "--speed", "0.1"]
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["--map", "atlantis", "--planner", "dwa"] + BASE, "map 'atlantis'"),
+    (["--map", "/nonexistent/map.yaml", "--planner", "dwa"] + BASE, "/nonexistent/map.yaml"),
+    (["--map", "empty", "--planner", "warp_drive"] + BASE, "unknown planner 'warp_drive'"),
+    (["--map", "empty", "--planner", "dwa", "--scenario", "/nonexistent.yaml"], "/nonexistent.yaml"),
+    (["--map", "empty", "--planner", "dwa", "--episodes", "0"], "--episodes = 0"),
+    (["--map", "empty", "--planner", "dwa", "--speed", "-1"], "--speed = -1"),
+    (["--map", "empty", "--planner", "dwa", "--obstacles", "ten"], "invalid int value: 'ten'"),
+    (["--map", "empty", "--planner", "dwa", "--waypoint-mode", "psychic"], "invalid choice: 'psychic'"),
+    (["--map", "empty", "--planner", "dwa", "--resume"], "--resume needs --out"),
+    (["--planner", "dwa"], "--map"),
+])
+def test_run_bad_input(capsys, argv, fragment):
+    with pytest.raises(SystemExit) as e:
+        raise SystemExit(run.main(argv))
+    assert e.value.code == 2
+    one_line_error(capsys, fragment)
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("name: [unclosed\n", "not valid YAML"),
+    ("name: s\nstart: [1.0, 2.0, 0.0]\ngoal: [20.0, 20.0]\nobstacles: [{count: -3}]\n", "count"),
+    ("name: s\nstart: [-5.0, 2.0, 0.0]\ngoal: [20.0, 20.0]\n", "start"),
+    ("name: s\nstart: random\ngoal: random\nteleport: true\n", "teleport"),
+])
+def test_run_bad_scenario(tmp_path, capsys, text, fragment):
+    f = tmp_path / "bad_scenario.yaml"
+    f.write_text(text)
+    assert run.main(["--map", "empty", "--planner", "dwa", "--scenario", str(f), "--episodes", "1"]) == 2
+    assert fragment in one_line_error(capsys, "bad_scenario.yaml")
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("suite:\n  ros__parameters:\n    maps: [empty]\n    speeds: [0.1]\n    warp: 9\n", "unknown key 'warp'"),
+    ("suite:\n  ros__parameters:\n    episodes: 0\n", "'episodes' = 0 out of range"),
+    ("suite:\n  ros__parameters:\n    obstacles: [5, 5]\n", "lists a value twice"),
+    ("suite:\n  ros__parameters:\n    planners: []\n", "at least one value"),
+    ("suite:\n  ros__parameters:\n    waypoint_mode: psychic\n", "'waypoint_mode'"),
+    ("suite:\n  ros__parameters:\n    maps: [empty]\n    obstacles: [1]\n    speeds: [0.1]\n    planners: [nope]\n",
+     "unknown planner 'nope'"),
+    ("suite:\n  ros__parameters:\n    maps: [atlantis]\n    obstacles: [1]\n    speeds: [0.1]\n", "map 'atlantis'"),
+    ("ros__parameters: {}\n", "'suite'"),
+])
+def test_suite_bad_input(tmp_path, capsys, text, fragment):
+    f = tmp_path / "suite.yaml"
+    f.write_text(text)
+    assert suite.main(["--suite", str(f), "--out", str(tmp_path / "out")]) == 2
+    one_line_error(capsys, fragment)
+    assert not (tmp_path / "out" / "episodes.csv").exists()  # nothing written before the check
+
+
+def test_suite_missing_file_and_bad_jobs(tmp_path, capsys):
+    assert suite.main(["--suite", str(tmp_path / "none.yaml"), "--out", str(tmp_path)]) == 2
+    one_line_error(capsys, "none.yaml")
+    assert suite.main(["--suite", str(tmp_path / "none.yaml"), "--out", str(tmp_path), "--jobs", "0"]) == 2
+    one_line_error(capsys, "--jobs = 0")
+
+
+def test_tables_and_plots_need_a_results_directory(tmp_path, capsys):
+    assert tables.main([str(tmp_path)]) == 2
+    one_line_error(capsys, "summary.csv")
+    assert plots.main([str(tmp_path)]) == 2
+    one_line_error(capsys, "episodes.csv")
+
+
+def test_shipped_suites_load():
+    quick = suite.SuiteParams.load(REPO_ROOT / "params" / "suite_dwa_quick.yaml")
+    paper = suite.SuiteParams.load(REPO_ROOT / "params" / "suite_paper.yaml")
+    sub = suite.SuiteParams.load(REPO_ROOT / "params" / "suite_dwa_subsample.yaml")
+    assert (quick.maps, quick.obstacles, quick.speeds, quick.planners, quick.episodes) == (
+        ("office", "empty"), (5, 10, 20), (0.1, 0.2, 0.3), ("dwa",), 20)
+    assert paper.episodes == 100 and "dwa" in paper.planners and sub.waypoint_mode == "subsample"
+    # Planners share cell indices (seeds); the index is the scenario's place in the grid.
+    cells = suite.grid(paper)
+    assert len(cells) == 18 * len(paper.planners)
+    by_scenario = {}
+    for c in cells:
+        by_scenario.setdefault((c.map, c.obstacles, c.speed), set()).add(c.cell_index)
+    assert all(len(v) == 1 for v in by_scenario.values())
+    assert sorted(i for v in by_scenario.values() for i in v) == list(range(18))
+    assert [(c.map, c.obstacles, c.speed, c.cell_index) for c in suite.grid(quick)] == [
+        (c.map, c.obstacles, c.speed, c.cell_index) for c in cells if c.planner == "dwa"]
+    assert [c.cell_index for c in suite.grid(sub)] == [c.cell_index for c in suite.grid(quick)]
+
+
+def test_no_traceback_from_the_real_entry_point():
+    p = subprocess.run([sys.executable, "-m", "arena_eval.run", "--map", "atlantis", "--planner", "dwa"],
+                       capture_output=True, text=True, cwd=REPO_ROOT, timeout=120)
+    assert p.returncode == 2
+    assert p.stderr.strip().splitlines() == [p.stderr.strip()] and "Traceback" not in p.stderr
