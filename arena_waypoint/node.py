@@ -7,13 +7,14 @@ Per observation t_k it runs the step order of the contract (the headless loop,
 ``arena_eval.episode.waypoint_step``, runs the same one)::
 
     reason = wg.needs_plan(pose(t_k), t_k)
-    if reason: path = GetPlan(start = pose(t_k) stamped t_k, goal); if path: wg.set_plan(path, t_k)
+    if reason: path = GetPlan(start = pose(t_k) stamped t_k, goal)
+               if path: wg.set_plan(path, t_k) else: wg.plan_failed(t_k)
                a `replan` event unless reason == "initial"
     subgoal, local_plan = wg.update(pose(t_k), t_k)
 
 GetPlan goes through ``call_async``; the answer is published from the done-callback, so
-nothing blocks in a callback. An empty plan (unreachable goal) keeps the old plan; without
-one, ``update`` answers the goal and [robot, goal].
+nothing blocks in a callback. An empty plan (unreachable goal) keeps the old plan and
+the next request waits t_lim; without a plan, ``update`` answers the goal and [robot, goal].
 
 Topics: /odom, /goal_pose (reliable, transient_local) in; /subgoal, /local_plan out;
 /arena/events (reliable, keep_all, transient_local) both ways: ``replan`` events out, and
@@ -236,7 +237,10 @@ class WaypointNode(Node):
         if len(path):
             self.wg.set_plan(path, req.stamp)
         else:
-            self.plan_failures += 1  # keep the old plan, if any (the planner logged why)
+            # Unreachable for now (the planner logged why): keep the old plan, if any, and
+            # ask again after t_lim, as the headless loop does.
+            self.plan_failures += 1
+            self.wg.plan_failed(req.stamp)
         if req.reason != "initial":
             self.replans += 1
             self._unsent_events.append(replan_event(-1, req.stamp, req.reason))

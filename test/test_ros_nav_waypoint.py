@@ -73,6 +73,8 @@ class Reference:
             path = plan_fn(codec.roundtrip_pose(pose, stamp)[:2], GOAL)
             if len(path):
                 self.wg.set_plan(codec.roundtrip_plan(path, stamp), stamp)
+            else:
+                self.wg.plan_failed(stamp)
         sub, lp = self.wg.update(pose, stamp)
         return reason, codec.roundtrip_pose(sub, stamp)[:2], codec.roundtrip_plan(lp, stamp)
 
@@ -175,10 +177,14 @@ def test_unreachable_goal_answers_goal_and_straight_local_plan(graph):
     assert subs[0] == GOAL.tolist() + [5 * DT]
     np.testing.assert_array_equal(plans[0][0], [[2.0, 1.5], GOAL])
     assert node.plan_failures == 1
-    # Without a plan it asks again at the next step (still "initial": no replan event).
+    # Without a plan it heads for the goal and asks again only after t_lim (4 s), still
+    # "initial": no replan event.
     probe.pub("/odom", odom(6 * DT, 2.0, 1.5))
-    wait_for(lambda: len(planner.requests) == 2, what="second attempt")
-    wait_for(lambda: len(probe.received["/subgoal"]) == 2, what="second answer")
+    wait_for(lambda: len(probe.received["/subgoal"]) == 2, what="answer without a request")
+    assert len(planner.requests) == 1
+    probe.pub("/odom", odom(45 * DT, 2.0, 1.5))
+    wait_for(lambda: len(planner.requests) == 2, what="the retry after t_lim")
+    wait_for(lambda: len(probe.received["/subgoal"]) == 3, what="third answer")
     assert replans(probe) == []
 
 
