@@ -72,6 +72,12 @@ class CellRunner:
         overrides = {"mode": spec.waypoint_mode} if spec.waypoint_mode else None
         self.waypoint = WaypointGenerator(load_params(WaypointParams, PARAMS_DIR / "waypoint.yaml",
                                                       "waypoint_generator", overrides))
+        # The global planner node plans on /map as decoded (float32 resolution on the wire).
+        if spec.codec_roundtrip:
+            from arena_sim import codec
+            self.planner_world = codec.roundtrip_world(self.world)
+        else:
+            self.planner_world = self.world
         self.global_planner = AStarPlanner(robot, load_params(AStarParams, PARAMS_DIR / "global_planner.yaml",
                                                                "global_planner"))
 
@@ -79,7 +85,7 @@ class CellRunner:
         """Run episode ``episode`` of this cell and return its record."""
         seed = episode_seed(self.spec.seed, self.spec.cell_index, episode)
         events = run_episode(self.sim, self.waypoint, self.global_planner, self.local_planner, seed, episode,
-                             codec_roundtrip=self.spec.codec_roundtrip, world=self.world)
+                             codec_roundtrip=self.spec.codec_roundtrip, world=self.planner_world)
         collector = EpisodeCollector()
         records = list(collector.consume(events))
         if collector.errors or len(records) != 1:

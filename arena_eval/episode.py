@@ -7,8 +7,9 @@ Per observation t_k, exactly as the lockstep graph does it (ARCHITECTURE.md, con
    plans from start = pose(t_k) (as the GetPlan request carries it) with scan(t_k), the plan
    crosses the wire (nav_msgs/Path) and ``waypoint.set_plan(path, t_k)``; every replan but
    the initial one emits a ``replan`` event; then ``subgoal, local_plan = waypoint.update``;
-   an unreachable goal keeps the old plan, or without one sends subgoal = goal and
-   local_plan = [pose, goal];
+   an unreachable goal (PlanningError) calls ``waypoint.plan_failed(t_k)``: the old plan
+   stays (without one the subgoal is the goal, local_plan = [pose, goal]) and the next
+   request waits t_lim;
 3. the local planner computes (v, w) from the observation it would assemble from /odom,
    /scan, /goal_pose, /subgoal, /local_plan (and /obstacles if it needs ground truth);
 4. the command crosses the wire (/cmd_vel) and the simulator steps.
@@ -75,8 +76,9 @@ def waypoint_step(obs, waypoint, global_planner, world, codec, episode: int) -> 
         try:
             path = global_planner.plan(world, start[:2], obs.goal, scan_points)
         except PlanningError:
-            path = None  # keep the old plan, if any
-        if path is not None:
+            # Unreachable for now: keep the old plan, if any, and retry after t_lim.
+            waypoint.plan_failed(stamp)
+        else:
             waypoint.set_plan(codec.roundtrip_plan(path, stamp), stamp)
         if reason != "initial":
             events.append(replan_event(episode, stamp, reason))
