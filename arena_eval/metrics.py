@@ -181,7 +181,9 @@ class EpisodeCollector:
     and skipped; ``errors`` counts the rejected ones.
     """
 
-    def __init__(self, timeout_s: float = TIMEOUT_S, logger: logging.Logger | None = None):
+    def __init__(self, timeout_s: float = TIMEOUT_S, logger=None):
+        """``logger``: anything with ``error(str)`` (a ``logging.Logger`` or a node's
+        ``get_logger()``); default the ``arena_eval.metrics`` logger."""
         self.timeout_s = timeout_s
         self.log = logger or log
         self.errors = 0
@@ -191,7 +193,7 @@ class EpisodeCollector:
 
     def _reject(self, msg: str) -> None:
         self.errors += 1
-        self.log.error("skipping event: %s", msg)
+        self.log.error(f"skipping event: {msg}")  # one string: rclpy loggers take no %-args
 
     def feed(self, event: Any) -> EpisodeRecord | None:
         """Take one event; return the record when it ends an episode, else None."""

@@ -1,10 +1,13 @@
 """Markdown tables of summary.csv: the paper's layout (Table "Quantitative evaluations") and a long one.
 
     python -m arena_eval.tables DIR [--long]
+    python -m arena_eval.tables DIR --compare OTHER_DIR   # e.g. spatial_horizon vs subsample
 
 ``paper_tables``: one table per map; rows are planners grouped by obstacle speed, columns
 are Time [s], Path [m], Collisions, Success [%] for each obstacle count, as in the paper.
 ``long_table``: one row per cell with every column (episodes and mean replans too).
+``compare_table``: two runs of the same grid side by side (success, time, collisions,
+replans per cell, plus an overall row), e.g. two waypoint modes on the same seeds.
 Time and Path are means over successful episodes ("-" when none succeeded); Collisions
 is the total over the cell's episodes.
 """
@@ -83,17 +86,54 @@ def paper_tables(summaries: Iterable[Any]) -> str:
     return "\n\n".join(out)
 
 
+def _overall(cells: list) -> dict:
+    """Totals over cells: success and replans weighted by episodes, time by successes."""
+    eps = sum(_get(s, "episodes") for s in cells)
+    wins = [(_get(s, "episodes") * _get(s, "success_pct") / 100, _get(s, "time_s")) for s in cells]
+    n_win = sum(w for w, _ in wins)
+    return {"episodes": eps, "success_pct": 100 * n_win / eps if eps else math.nan,
+            "time_s": sum(w * t for w, t in wins if w > 0) / n_win if n_win else math.nan,
+            "collisions": sum(_get(s, "collisions") for s in cells),
+            "replans_mean": sum(_get(s, "episodes") * _get(s, "replans_mean") for s in cells) / eps if eps else math.nan}
+
+
+def compare_table(a: Iterable[Any], b: Iterable[Any], label_a: str = "A", label_b: str = "B") -> str:
+    """Cells present in both runs (matched by planner, map, obstacles, speed), side by side."""
+    def key(s):
+        return (_get(s, "planner"), _get(s, "map"), _get(s, "obstacles"), _get(s, "speed"))
+    b_by = {key(s): s for s in b}
+    pairs = [(s, b_by[key(s)]) for s in a if key(s) in b_by]
+    header = ["Planner", "Map", "Obst.", "v_obs"]
+    for lab in (label_a, label_b):
+        header += [f"{lab}: Succ. [%]", "Time [s]", "Coll.", "Replans"]
+
+    def cols(s):
+        return [_num(_get(s, "success_pct"), 1), _num(_get(s, "time_s"), 1), str(_get(s, "collisions")),
+                _num(_get(s, "replans_mean"), 2)]
+    rows = [[str(x) if i < 3 else _speed(x) for i, x in enumerate(key(sa))] + cols(sa) + cols(sb) for sa, sb in pairs]
+    if pairs:
+        rows.append(["**all**", "", "", ""] + cols(_overall([p[0] for p in pairs])) + cols(_overall([p[1] for p in pairs])))
+    return _markdown(header, rows, [":---", ":---"] + ["---:"] * (len(header) - 2))
+
+
 def main(argv: list[str] | None = None) -> int:
     p = cli.Parser(prog="python -m arena_eval.tables", description="Markdown tables of a results directory.")
     p.add_argument("path", type=Path, help="results directory (or its summary.csv)")
     p.add_argument("--long", action="store_true", help="one row per cell instead of the paper's layout")
+    p.add_argument("--compare", type=Path, help="a second results directory to set side by side")
     args = p.parse_args(argv)
-    path = args.path / SUMMARY_CSV if args.path.is_dir() else args.path
+
+    def load(path: Path):
+        return read_summary(path / SUMMARY_CSV if path.is_dir() else path)
     try:
-        summaries = read_summary(path)
+        summaries = load(args.path)
+        other = load(args.compare) if args.compare is not None else None
     except ArenaError as e:
         return cli.fail(str(e))
-    print(long_table(summaries) if args.long else paper_tables(summaries))
+    if other is not None:
+        print(compare_table(summaries, other, args.path.name, args.compare.name))
+    else:
+        print(long_table(summaries) if args.long else paper_tables(summaries))
     return 0
 
 

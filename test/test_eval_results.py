@@ -138,3 +138,14 @@ def test_tables_show_the_paper_layout(tmp_path):
     long = long_table(s).splitlines()
     assert len(long) == 2 + len(CELLS)
     assert long[4] == "| dwa | maps/x/map.yaml | 5 | 0.3 | 4 | - | - | 3 | 0.0 | 1.50 |"
+
+
+def test_compare_table_sets_two_runs_side_by_side(tmp_path):
+    from arena_eval.tables import compare_table
+    run_all(tmp_path)
+    s = read_summary(tmp_path / "summary.csv")
+    lines = compare_table(s, s[:2], "horizon", "subsample").splitlines()
+    assert lines[0].startswith("| Planner | Map | Obst. | v_obs | horizon: Succ. [%] |")
+    assert len(lines) == 2 + 2 + 1  # header, rule, the 2 common cells, overall
+    # overall: 6 of 8 episodes succeeded; time weighted by successes; replans by episodes
+    assert lines[-1] == "| **all** |  |  |  | 75.0 | 31.4 | 6 | 1.50 | 75.0 | 31.4 | 6 | 1.50 |"
