@@ -17,10 +17,12 @@ reset continues from the last stamp + dt, so sim time never goes back.
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from arena_sim import obstacles as obstacles_mod
 from arena_sim.collisions import block_motion, contact_update, wall_clearance
@@ -134,25 +136,15 @@ def _step_world(i, cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose
         running[i] = False
 
 
-@njit(cache=True)
-def _step_serial(cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m, running, status,
-                 wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi, wdir, active, trig,
-                 obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new):
-    for i in range(pose.shape[0]):
-        _step_world(i, cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m, running,
-                    status, wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi, wdir, active, trig,
-                    obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new)
-
-
-@njit(cache=True, parallel=True)
-def _step_parallel(cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m, running, status,
-                   wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi, wdir, active, trig,
-                   obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new):
-    # Worlds are independent: each iteration touches only row i, so the result equals the serial loop.
-    for i in prange(pose.shape[0]):
-        _step_world(i, cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m, running,
-                    status, wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi, wdir, active, trig,
-                    obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new)
+@njit(cache=True, nogil=True)
+def _step_range(lo, hi, cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps,
+                path_m, running, status, wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi, wdir,
+                active, trig, obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new):
+    """Step worlds lo..hi-1. Releases the GIL: threads may step disjoint ranges at once."""
+    for i in range(lo, hi):
+        _step_world(i, cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps,
+                    path_m, running, status, wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi,
+                    wdir, active, trig, obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new)
 
 
 # --- batched simulator ---------------------------------------------------------------------
@@ -186,16 +178,20 @@ class BatchedSimulation:
     ``reset_world(i, seed, world=None, scenario=None)`` starts a new episode in world i,
     optionally on a new World/Scenario (cheap: a World already in the stack is reused).
     ``step(cmd)`` takes (n, 2) commands (v, w) and returns a ``BatchStep``. Worlds whose
-    episode has ended are frozen (not stepped) until reset. ``parallel`` runs worlds on
-    all numba threads; results do not depend on it.
+    episode has ended are frozen (not stepped) until reset. ``threads`` splits the worlds
+    over that many threads (default: one per core, at least 8 worlds each); results do
+    not depend on it.
     """
 
     def __init__(self, robot: RobotParams, params: SimParams, n_worlds: int, worlds=None, scenarios=None,
-                 parallel: bool | None = None):
+                 threads: int | None = None):
         if n_worlds < 1:
             raise ValueError("n_worlds must be >= 1")
         self.robot, self.params, self.n = robot, params, int(n_worlds)
-        self.parallel = (self.n > 1) if parallel is None else bool(parallel)
+        if threads is None:  # threads pay off from about 8 worlds per thread
+            threads = min(os.cpu_count() or 1, self.n // 8)
+        self.threads = max(1, min(int(threads), self.n))
+        self._pool = ThreadPoolExecutor(self.threads - 1, thread_name_prefix="arena-sim") if self.threads > 1 else None
         self.beams = robot.lidar_beams
         self.angle_increment = angle_increment(self.beams)
         self._beam_cos, self._beam_sin = beam_table(self.beams)
@@ -383,12 +379,23 @@ class BatchedSimulation:
         cmd = np.asarray(cmd, dtype=np.float64)
         if cmd.shape != (self.n, 2):
             raise ValueError(f"cmd must have shape ({self.n}, 2), got {cmd.shape}")
-        fn = _step_parallel if self.parallel else _step_serial
-        fn(np.ascontiguousarray(cmd), self._lim, self._fp, self._ip, self._beam_cos, self._beam_sin, self._dstack, self._slot, self._geo, self.pose,
-           self.vel, self.goal, self.stamp, self.steps, self.path_m, self.running, self.status, self.wall_contact,
-           self.n_obs, self._obs, self._speed, self._kind, self._target, self._prev, self._wp, self._nwp, self._wpi,
-           self._wdir, self._active, self._trig, self._obs_contact, self._rbuf, self._rpos, self._traj, self.scan,
-           self._new_wall, self._new_obs, self._n_new)
+        args = (np.ascontiguousarray(cmd), self._lim, self._fp, self._ip, self._beam_cos, self._beam_sin,
+                self._dstack, self._slot, self._geo, self.pose, self.vel, self.goal, self.stamp, self.steps,
+                self.path_m, self.running, self.status, self.wall_contact, self.n_obs, self._obs, self._speed,
+                self._kind, self._target, self._prev, self._wp, self._nwp, self._wpi, self._wdir, self._active,
+                self._trig, self._obs_contact, self._rbuf, self._rpos, self._traj, self.scan, self._new_wall,
+                self._new_obs, self._n_new)
+        if self._pool is None:
+            _step_range(0, self.n, *args)
+        else:
+            # Disjoint world ranges on worker threads (the kernel releases the GIL); each world's
+            # result is the same as in the serial loop.
+            bounds = np.linspace(0, self.n, self.threads + 1).astype(int)
+            futures = [self._pool.submit(_step_range, int(lo), int(hi), *args)
+                       for lo, hi in zip(bounds[1:-1], bounds[2:])]
+            _step_range(int(bounds[0]), int(bounds[1]), *args)
+            for f in futures:
+                f.result()
         low = self._rpos > self._buf_len - self.n_obs * obstacles_mod.MAX_LEGS * obstacles_mod.RANDOM_TRIES * 2
         if low.any():
             for i in np.flatnonzero(low):
@@ -461,7 +468,7 @@ class Simulation:
         self.robot = robot or RobotParams.load()
         self.params = params or SimParams.load()
         self.world, self.scenario = world, scenario
-        self._b = BatchedSimulation(self.robot, self.params, 1, [world], [scenario], parallel=False)
+        self._b = BatchedSimulation(self.robot, self.params, 1, [world], [scenario], threads=1)
         self._cmd = np.zeros((1, 2))
         self._has_episode = False
 

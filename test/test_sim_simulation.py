@@ -109,12 +109,12 @@ def _worlds():
     return [(office, Scenario.random(office, 10, 0.3, ROBOT)), (w_e, s_e), (small, s_small)]
 
 
-@pytest.mark.parametrize("parallel", [True, False])
-def test_batched_equals_single_bit_for_bit(parallel):
+@pytest.mark.parametrize("threads", [1, 3])
+def test_batched_equals_single_bit_for_bit(threads):
     params = SimParams(timeout_s=8.0)
     ws = _worlds()
     singles = [Simulation(w, s, ROBOT, params) for w, s in ws]
-    batch = BatchedSimulation(ROBOT, params, len(ws), [w for w, _ in ws], [s for _, s in ws], parallel=parallel)
+    batch = BatchedSimulation(ROBOT, params, len(ws), [w for w, _ in ws], [s for _, s in ws], threads=threads)
     seeds = [11, 12, 13]
     for i, sim in enumerate(singles):
         o1, e1 = sim.reset(seeds[i])
