@@ -18,17 +18,6 @@ from numba import njit
 
 
 @njit(cache=True)
-def field_at(dist, ox, oy, res, x, y):
-    """Distance field at the cell holding (x, y); 0 outside the grid."""
-    h, w = dist.shape
-    ix = int(math.floor((x - ox) / res))
-    iy = int(math.floor((y - oy) / res))
-    if ix < 0 or iy < 0 or ix >= w or iy >= h:
-        return 0.0
-    return dist[iy, ix]
-
-
-@njit(cache=True)
 def wall_clearance(dist, ox, oy, res, x, y, rmax):
     """Distance [m] from point (x, y) to the nearest occupied cell square or grid edge.
 

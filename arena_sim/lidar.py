@@ -30,52 +30,55 @@ def angle_increment(beams: int) -> float:
 def ray_wall(dist, ox, oy, res, px, py, dx, dy, tmax):
     """Distance [m] along unit direction (dx, dy) from (px, py) to the first occupied cell.
 
-    ``dist`` is an (H, W) distance field whose occupied cells hold 0. Returns ``inf`` when
-    nothing is hit within ``tmax``.
+    ``dist`` is an (H, W) distance field [m] whose occupied cells hold 0. Returns ``inf``
+    when nothing is hit within ``tmax``. Works in grid units (cells) internally.
     """
     h, w = dist.shape
     inv = 1.0 / res
-    t = 0.0
-    while t <= tmax:
-        fx = (px + t * dx - ox) * inv
-        fy = (py + t * dy - oy) * inv
+    gx = (px - ox) * inv
+    gy = (py - oy) * inv
+    tmax_c = tmax * inv
+    t = 0.0  # cells along the ray
+    while t <= tmax_c:
+        fx = gx + t * dx
+        fy = gy + t * dy
         if fx < 0.0 or fy < 0.0 or fx >= w or fy >= h:
-            return t
+            return t * res
         ix = int(fx)
         iy = int(fy)
-        d = dist[iy, ix]
-        if d > 2.0 * res:
+        d = dist[iy, ix] * inv
+        if d > 2.0:
             # The field at a cell centre under-estimates the distance from any point of the
             # cell to the nearest occupied cell by less than one cell, so this step is safe.
-            t += d - res
+            t += d - 1.0
             continue
-        # Exact traversal cell by cell from the current point.
+        # Exact traversal cell by cell (Amanatides-Woo) from the current point.
         sx = 1 if dx > 0.0 else -1
         sy = 1 if dy > 0.0 else -1
         if dx != 0.0:
-            bx = (ix + (1 if dx > 0.0 else 0)) * res + ox
-            tmx = (bx - px) / dx
-            tdx = res / abs(dx)
+            idx = 1.0 / dx
+            tmx = ((ix + (1 if dx > 0.0 else 0)) - gx) * idx
+            tdx = abs(idx)
         else:
             tmx = math.inf
             tdx = math.inf
         if dy != 0.0:
-            by = (iy + (1 if dy > 0.0 else 0)) * res + oy
-            tmy = (by - py) / dy
-            tdy = res / abs(dy)
+            idy = 1.0 / dy
+            tmy = ((iy + (1 if dy > 0.0 else 0)) - gy) * idy
+            tdy = abs(idy)
         else:
             tmy = math.inf
             tdy = math.inf
         t_enter = t
         resume = False
         while True:
-            if t_enter > tmax:
+            if t_enter > tmax_c:
                 return math.inf
             if ix < 0 or iy < 0 or ix >= w or iy >= h:
-                return t_enter
+                return t_enter * res
             d = dist[iy, ix]
             if d <= 0.0:
-                return t_enter
+                return t_enter * res
             if d > 3.0 * res:
                 resume = True
                 break
@@ -89,7 +92,7 @@ def ray_wall(dist, ox, oy, res, px, py, dx, dy, tmax):
                 iy += sy
         if resume:
             # Neighbouring cells differ by at most one cell in the field, so the cell we
-            # resume in has d > 2 res and sphere tracing makes progress.
+            # resume in has d > 2 cells and sphere tracing makes progress.
             t = t_enter + 1e-12
     return math.inf
 

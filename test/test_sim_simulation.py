@@ -169,3 +169,19 @@ def test_bad_seed_and_command_shape():
     b = BatchedSimulation(ROBOT, SimParams(), 2, world, sc)
     with pytest.raises(ValueError):
         b.step(np.zeros((3, 2)))
+
+
+def test_sim_params_file_and_bad_values(tmp_path):
+    from arena_sim.errors import ConfigError
+
+    p = SimParams.load()
+    assert p.mode == "evaluation" and p.timeout_s == 180.0 and p.contact_release == 0.05
+    f = tmp_path / "sim.yaml"
+    f.write_text("simulator:\n  ros__parameters:\n    mode: racing\n")
+    with pytest.raises(ConfigError, match=f"{f}: key 'mode'.*evaluation, training"):
+        SimParams.load(f)
+    f.write_text("simulator:\n  ros__parameters:\n    timeout: 10\n")
+    with pytest.raises(ConfigError, match="unknown key 'timeout'"):
+        SimParams.load(f)
+    with pytest.raises(ConfigError, match="goal_radius"):
+        SimParams.load(overrides={"goal_radius": -1.0})
