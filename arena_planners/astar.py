@@ -8,6 +8,9 @@ obstacle layer, as Nav2's costmaps have), so a replan routes around what blocks 
 Search: 8-connected, true octile step costs (1 and sqrt 2 cells) and the octile heuristic,
 so the result is a shortest path of that graph. A diagonal step needs both orthogonal
 neighbours free (no corner cutting), so no step touches a blocked cell, not even at a corner.
+By default A* runs over jump points (Harabor & Grastien, the variant without corner
+cutting): it expands only cells where an optimal path may turn, so it returns the same
+optimal cost as plain A* (``jump_points: false``) with far fewer heap operations.
 Optional shortcut smoothing replaces runs of vertices by straight segments that a
 conservative grid traversal proves free of blocked cells.
 
@@ -33,7 +36,6 @@ from arena_sim.world import World
 PARAMS_FILE = PARAMS_DIR / "global_planner.yaml"
 PARAMS_NODE = "global_planner"
 
-SQRT2 = math.sqrt(2.0)
 # Heap keys pack (f, h) into one int64: f rounded to 2**-16 cells in the high bits, h (the
 # tie-break: prefer the node nearer the goal) rounded to 1/16 cell in the low 20 bits. On
 # open grids thousands of nodes share one exact f; only an exact tie lets the h tie-break
@@ -50,7 +52,7 @@ _H_MAX = (1 << _H_BITS) - 1
 class AStarParams:
     """Global-planner parameters (params/global_planner.yaml, node ``global_planner``)."""
 
-    inflation_margin: float = param(0.05, 0.0, 5.0, help="extra inflation beyond the robot radius [m]")
+    inflation_margin: float = param(0.15, 0.0, 5.0, help="extra inflation beyond the robot radius [m]")
     smoothing: bool = param(True, help="shortcut the grid path by straight segments that stay out of the inflation")
     obstacle_layer: bool = param(True, help="mark the current scan's hits into the grid before planning")
     snap_distance: float = param(1.0, 0.0, 20.0,

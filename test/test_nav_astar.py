@@ -208,7 +208,7 @@ def test_scan_layer_closing_the_only_corridor_makes_the_goal_unreachable():
 def test_start_inside_inflation_is_snapped():
     world = room_world(walls=[(0, 90, 80, 82)])  # wall at x = 4.0..4.1 m, the way around at the top
     planner = AStarPlanner(ROBOT, AStarParams())
-    start = np.array([3.85, 1.0])  # 0.15 m from the wall: inside the 0.35 m inflation
+    start = np.array([3.85, 1.0])  # 0.15 m from the wall: inside the 0.45 m inflation
     goal = np.array([6.0, 1.0])
     path = planner.plan(world, start, goal)
     grid = planner.blocked_grid(world)
@@ -269,7 +269,7 @@ def test_office_plan_between_opposite_rooms():
 
 def test_global_planner_params_file_and_bad_values(tmp_path):
     p = AStarParams.load()
-    assert p.smoothing and p.obstacle_layer and p.inflation_margin == pytest.approx(0.05)
+    assert p.smoothing and p.obstacle_layer and p.jump_points and p.inflation_margin == pytest.approx(0.15)
     for bad, match in [({"inflation_margin": -0.1}, "inflation_margin.*out of range"),
                        ({"smoothing": "yes"}, "smoothing.*must be of type bool"),
                        ({"snap_distance": 50.0}, "snap_distance.*out of range"),
