@@ -93,7 +93,7 @@ class PPO:
     @torch.no_grad()
     def collect(self, envs, on_step=None) -> dict:
         """Fill the buffers with T steps of all worlds. ``on_step(reward, terminated, truncated, info)``
-        is called after every env step (episode bookkeeping). Returns timing."""
+        is called after every env step with the env's own reward (episode bookkeeping). Returns timing."""
         net, p = self.net, self.p
         t_env = 0.0
         for t in range(p.rollout_steps):
@@ -109,6 +109,8 @@ class PPO:
             t0 = time.perf_counter()
             obs, reward, term, trunc, info = envs.step(action.numpy())
             t_env += time.perf_counter() - t0
+            if on_step is not None:
+                on_step(reward, term, trunc, info)
             reward = torch.as_tensor(reward, dtype=torch.float32)
             if trunc.any():
                 # A time limit is not a terminal state: bootstrap from the final observation.
@@ -121,8 +123,6 @@ class PPO:
             self.next_obs = torch.as_tensor(obs, dtype=torch.float32)
             self.next_h = h
             self.next_start = torch.as_tensor(term | trunc)
-            if on_step is not None:
-                on_step(reward.numpy(), term, trunc, info)
         self.global_step += p.batch_size
         return {"env_time": t_env}
 

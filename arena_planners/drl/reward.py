@@ -27,7 +27,7 @@ class RewardParams:
     success: float = param(15.0, 0.0, 1000.0, help="reward on reaching the goal")
     collision: float = param(-10.0, -1000.0, 0.0, help="reward on a collision")
     danger: float = param(-0.15, -100.0, 0.0, help="reward per step while the closest scan reading < safe_distance")
-    safe_distance: float = param(0.6, 0.0, 10.0, help="scan range below which the danger term applies [m]")
+    safe_distance: float = param(0.4, 0.0, 10.0, help="scan range below which the danger term applies [m]")
     progress_gain: float = param(0.25, 0.0, 100.0, help="w_p: reward per metre of progress towards the subgoal")
     regress_gain: float = param(0.4, 0.0, 100.0, help="w_n: penalty per metre moved away from the subgoal")
     move: float = param(-0.01, -100.0, 0.0, help="reward per step in which the robot did not move")

@@ -74,7 +74,7 @@ def random_world(p: WorldParams, rng: np.random.Generator, boxes: int = 0, walls
         mark(*(seg if horizontal else (seg[1], seg[0], seg[3], seg[2])))
         if rng.random() < p.door_probability and a1 - a0 > p.door_width[0] + 0.5:
             w = min(rng.uniform(*p.door_width), a1 - a0 - 0.5)
-            d0 = rng.uniform(a0 + 0.25, a1 - 0.25 - w)
+            d0 = rng.uniform(a0 + 0.25, max(a0 + 0.25, a1 - 0.25 - w))
             gap = (d0, across - t, d0 + w, across + t)
             mark(*(gap if horizontal else (gap[1], gap[0], gap[3], gap[2])), value=False)
     for _ in range(int(boxes)):

@@ -1,0 +1,340 @@
+"""Train the ARENA agent: ``python -m arena_planners.drl.train --config params/drl_train.yaml --out runs/NAME``.
+
+Writes into ``--out``: ``config.yaml`` (every value used), ``progress.csv`` (one row per PPO update:
+reward, success, collision and timeout rates, curriculum stage, env-steps/s, losses),
+``learning_curve.png``, ``curriculum.log`` (every stage change), ``checkpoint.pt`` (weights,
+optimiser, random-generator and curriculum state, every ``checkpoint_every`` updates) and
+``model.pt`` (the policy alone, what the ``drl`` planner loads).
+
+Exact resume: every ``checkpoint_every`` updates all worlds restart with episode seeds derived
+from (seed, update), and the checkpoint is taken right before that restart. So a run resumed with
+``--resume`` from its last checkpoint continues exactly as the uninterrupted run, and a fixed
+``--seed`` reproduces a run (torch with a fixed thread count).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import yaml
+
+from arena_planners.drl.curriculum import Curriculum, CurriculumParams
+from arena_planners.drl.network import ActorCritic, NetworkConfig, model_dict, save_model
+from arena_planners.drl.ppo import PPO, PPOParams
+from arena_planners.drl.reward import RewardParams
+from arena_planners.drl.worlds import WorldParams
+from arena_sim.errors import ArenaError, ConfigError
+from arena_sim.params import PARAMS_DIR, from_mapping, param, read_yaml, to_mapping
+from arena_sim.types import RobotParams
+
+DEFAULT_CONFIG = PARAMS_DIR / "drl_train.yaml"
+CHECKPOINT_FORMAT = "arena.drl.checkpoint/1"
+
+
+@dataclass(frozen=True)
+class TrainParams:
+    seed: int = param(0, 0, 2**31 - 1, help="seed of everything random in the run")
+    checkpoint_every: int = param(20, 1, 10**6, help="PPO updates between checkpoints (and world restarts)")
+    torch_threads: int = param(1, 1, 256, help="torch.set_num_threads (fixed, for reproducible numbers)")
+    plot_every: int = param(20, 1, 10**6, help="PPO updates between learning-curve redraws")
+    network_fc_size: int = param(256, 8, 4096, help="width of the two fully connected layers")
+    network_memory_size: int = param(128, 4, 4096, help="GRU hidden size")
+    network_log_std_init: float = param(-0.5, -10.0, 2.0, help="initial log std of the normalised action")
+
+
+SECTIONS = {"train": TrainParams, "ppo": PPOParams, "reward": RewardParams, "curriculum": CurriculumParams,
+            "worlds": WorldParams}
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    train: TrainParams
+    ppo: PPOParams
+    env: "object"  # arena_sim.env.EnvParams
+    reward: RewardParams
+    curriculum: CurriculumParams
+    worlds: WorldParams
+
+    def to_yaml(self) -> str:
+        data = {name: {"ros__parameters": to_mapping(getattr(self, name))} for name in
+                ("train", "ppo", "env", "reward", "curriculum", "worlds")}
+        return yaml.safe_dump(data, sort_keys=False)
+
+
+def load_config(path: str | Path, overrides: dict[str, dict] | None = None) -> TrainConfig:
+    """Read a training config (ROS-style sections ``train``, ``ppo``, ``env``, ``reward``,
+    ``curriculum``, ``worlds``; a missing section takes its defaults). ConfigError names the file,
+    the section and the key on bad input."""
+    from arena_sim.env import EnvParams
+
+    sections = dict(SECTIONS, env=EnvParams)
+    data = read_yaml(path, "training config")
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected sections {', '.join(sections)}")
+    unknown = sorted(set(data) - set(sections))
+    if unknown:
+        raise ConfigError(f"{path}: unknown section '{unknown[0]}' (allowed: {', '.join(sections)})")
+    built = {}
+    for name, cls in sections.items():
+        sec = data.get(name, {"ros__parameters": {}})
+        if not isinstance(sec, dict) or not isinstance(sec.get("ros__parameters"), dict):
+            raise ConfigError(f"{path}: section '{name}' must contain a 'ros__parameters' mapping")
+        mapping = dict(sec["ros__parameters"])
+        mapping.update((overrides or {}).get(name, {}))
+        built[name] = from_mapping(cls, mapping, f"{path} [{name}]")
+    return TrainConfig(**built)
+
+
+# -- bookkeeping of finished episodes --------------------------------------------------------------
+class EpisodeStats:
+    """Per-world running returns; finished episodes of the current update; feeds the curriculum."""
+
+    def __init__(self, n: int, curriculum: Curriculum, reasons: dict[str, int]):
+        self.ret = np.zeros(n)
+        self.len = np.zeros(n, dtype=np.int64)
+        self.curriculum = curriculum
+        self.codes = reasons
+        self.clear()
+
+    def clear(self):
+        self.finished: list[tuple[float, int, int]] = []  # (return, length, reason code)
+
+    def reset_worlds(self):
+        self.ret[:] = 0.0
+        self.len[:] = 0
+
+    def on_step(self, reward, term, trunc, info, step: int = 0):
+        self.ret += reward
+        self.len += 1
+        done = np.flatnonzero(term | trunc)
+        for i in done:
+            code = int(info["reason"][i])
+            self.finished.append((float(self.ret[i]), int(self.len[i]), code))
+            self.curriculum.record(code == self.codes["goal"], stage=int(info["episode_stage"][i]), step=step)
+        self.ret[done] = 0.0
+        self.len[done] = 0
+
+    def summary(self) -> dict:
+        f = self.finished
+        if not f:
+            return {"episodes": 0, "reward": float("nan"), "success": float("nan"), "collision": float("nan"),
+                    "timeout": float("nan"), "episode_length": float("nan")}
+        codes = np.array([c for _, _, c in f])
+        return {"episodes": len(f), "reward": float(np.mean([r for r, _, _ in f])),
+                "success": float(np.mean(codes == self.codes["goal"])),
+                "collision": float(np.mean(codes == self.codes["collision"])),
+                "timeout": float(np.mean(codes == self.codes["timeout"])),
+                "episode_length": float(np.mean([n for _, n, _ in f]))}
+
+
+CSV_FIELDS = ["update", "env_steps", "time_s", "env_steps_per_s", "stage", "episodes", "reward", "success",
+              "collision", "timeout", "episode_length", "rolling_success", "pg_loss", "v_loss", "entropy",
+              "approx_kl", "clipfrac", "explained_variance", "action_std_v", "action_std_w", "lr"]
+
+
+def _fmt(v):
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.6g}"
+    return v
+
+
+def plot_learning_curve(csv_path: Path, png_path: Path) -> None:
+    """Success, collision and timeout rates, mean episode reward and curriculum stage over env steps."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with open(csv_path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        return
+    steps = np.array([float(r["env_steps"]) for r in rows]) / 1e6
+    def col(k):
+        return np.array([float(r[k]) for r in rows])
+    def smooth(y, k=10):
+        y = np.where(np.isnan(y), np.nanmean(y) if np.isfinite(y).any() else 0.0, y)
+        k = max(1, min(k, len(y)))
+        return np.convolve(y, np.ones(k) / k, mode="valid"), steps[k - 1:]
+    fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+    for key, color in (("success", "tab:green"), ("collision", "tab:red"), ("timeout", "tab:orange")):
+        y, x = smooth(col(key))
+        axes[0].plot(x, y, color=color, label=key)
+    axes[0].set_ylabel("episode outcome rate")
+    axes[0].set_ylim(-0.02, 1.02)
+    axes[0].legend(loc="center right")
+    y, x = smooth(col("reward"))
+    axes[1].plot(x, y, color="tab:blue")
+    axes[1].set_ylabel("mean episode reward")
+    axes[2].step(steps, col("stage"), where="post", color="tab:purple")
+    axes[2].set_ylabel("curriculum stage")
+    axes[2].set_xlabel("environment steps [millions]")
+    hours = float(rows[-1]["time_s"]) / 3600
+    fig.suptitle(f"ARENA PPO+GRU training ({float(rows[-1]['env_steps']) / 1e6:.1f} M steps, {hours:.2f} h)")
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=90)
+    plt.close(fig)
+
+
+# -- the run ---------------------------------------------------------------------------------------
+def episode_seed(seed: int, update: int) -> np.random.SeedSequence:
+    return np.random.SeedSequence([int(seed), int(update)])
+
+
+def train(cfg: TrainConfig, out: Path, resume: bool = False, progress: bool = True, log=print) -> dict:
+    """Run (or resume) a training run into ``out``. Returns the last CSV row as a dict."""
+    from arena_sim.env import REASONS, ArenaVectorEnv
+
+    torch.set_num_threads(cfg.train.torch_threads)
+    out = Path(out)
+    ckpt_path, csv_path = out / "checkpoint.pt", out / "progress.csv"
+    if not resume and csv_path.exists():
+        raise ConfigError(f"{out}: already holds a training run (progress.csv); pass --resume or choose another --out")
+    if resume and not ckpt_path.is_file():
+        raise ConfigError(f"{ckpt_path}: no checkpoint to resume from")
+    out.mkdir(parents=True, exist_ok=True)
+    robot = RobotParams.load()
+    net_cfg = NetworkConfig(scan_size=cfg.env.scan_size, range_max=robot.lidar_range_max,
+                            fc_size=cfg.train.network_fc_size, memory_size=cfg.train.network_memory_size,
+                            log_std_init=cfg.train.network_log_std_init)
+    torch.manual_seed(cfg.train.seed)
+    net = ActorCritic(net_cfg)
+    ppo = PPO(cfg.ppo, net, seed=cfg.train.seed)
+    log_file = open(out / "curriculum.log", "a", encoding="utf-8")
+    say = [log]  # the progress bar's write once it exists, so messages do not break the bar
+
+    def log_change(msg):
+        log_file.write(msg + "\n")
+        log_file.flush()
+        say[0](msg)
+
+    curriculum = Curriculum(cfg.curriculum, log=log_change)
+    elapsed0 = 0.0
+    if resume:
+        state = torch.load(ckpt_path, map_location="cpu", weights_only=True)
+        if state.get("format") != CHECKPOINT_FORMAT:
+            raise ConfigError(f"{ckpt_path}: not a training checkpoint")
+        net.load_state_dict(state["model"]["state_dict"])
+        ppo.load_state_dict(state["ppo"])
+        curriculum.load_state_dict(state["curriculum"])
+        elapsed0 = float(state["elapsed_s"])
+        # Drop CSV rows written after the checkpoint: the resumed run writes them again.
+        with open(csv_path, newline="") as f:
+            rows = [r for r in csv.DictReader(f) if int(r["update"]) <= ppo.updates]
+        with open(csv_path, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=CSV_FIELDS)
+            w.writeheader()
+            w.writerows(rows)
+        log(f"resumed from {ckpt_path} at update {ppo.updates} ({ppo.global_step} env steps)")
+    else:
+        (out / "config.yaml").write_text(cfg.to_yaml(), encoding="utf-8")
+        with open(csv_path, "w", newline="") as f:
+            csv.DictWriter(f, fieldnames=CSV_FIELDS).writeheader()
+
+    envs = ArenaVectorEnv(cfg.ppo.num_worlds, cfg.env, cfg.worlds, cfg.reward, robot=robot)
+    stats = EpisodeStats(cfg.ppo.num_worlds, curriculum, REASONS)
+    total = cfg.ppo.total_steps
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=total, initial=min(ppo.global_step, total), unit="step", unit_scale=True,
+                   dynamic_ncols=True, file=sys.stderr)
+        say[0] = bar.write
+    t_start = time.perf_counter()
+    last = {}
+    try:
+        while ppo.global_step < total:
+            if ppo.updates % cfg.train.checkpoint_every == 0:
+                # Restart every world from seeds of (seed, update): the point an exact resume starts from.
+                envs.set_stage(curriculum.stage)
+                obs, _ = envs.reset(seed=episode_seed(cfg.train.seed, ppo.updates))
+                ppo.begin(obs)
+                stats.reset_worlds()
+            t0 = time.perf_counter()
+            stats.clear()
+
+            def on_step(reward, term, trunc, info):
+                stats.on_step(reward, term, trunc, info, step=ppo.global_step)
+                envs.set_stage(curriculum.stage)
+
+            ppo.collect(envs, on_step=on_step)
+            losses = ppo.update(progress=ppo.global_step / total)
+            dt = time.perf_counter() - t0
+            elapsed = elapsed0 + time.perf_counter() - t_start
+            std = net.actor_log_std.detach().exp().tolist()
+            row = {"update": ppo.updates, "env_steps": ppo.global_step, "time_s": round(elapsed, 2),
+                   "env_steps_per_s": round(cfg.ppo.batch_size / dt, 1), "stage": curriculum.index,
+                   **stats.summary(), "rolling_success": curriculum.success_rate(), **losses,
+                   "action_std_v": std[0], "action_std_w": std[1]}
+            with open(csv_path, "a", newline="") as f:
+                csv.DictWriter(f, fieldnames=CSV_FIELDS).writerow({k: _fmt(row[k]) for k in CSV_FIELDS})
+            last = row
+            if bar is not None:
+                bar.update(min(ppo.global_step, total) - bar.n)
+                bar.set_postfix(stage=curriculum.index, success=f"{row['success']:.2f}",
+                                sps=f"{row['env_steps_per_s']:.0f}", refresh=False)
+            done = ppo.global_step >= total
+            if ppo.updates % cfg.train.checkpoint_every == 0 or done:
+                meta = {"env_steps": ppo.global_step, "updates": ppo.updates, "stage": curriculum.index,
+                        "scan_size": cfg.env.scan_size, "seed": cfg.train.seed}
+                save_model(out / "model.pt", net, meta)
+                if ppo.updates % cfg.train.checkpoint_every == 0:
+                    ckpt = {"format": CHECKPOINT_FORMAT, "model": model_dict(net, meta), "ppo": ppo.state_dict(),
+                            "curriculum": curriculum.state_dict(), "elapsed_s": elapsed}
+                    tmp = ckpt_path.with_suffix(".tmp")
+                    torch.save(ckpt, tmp)
+                    os.replace(tmp, ckpt_path)  # never a half-written checkpoint
+            if ppo.updates % cfg.train.plot_every == 0 or done:
+                plot_learning_curve(csv_path, out / "learning_curve.png")
+    finally:
+        if bar is not None:
+            bar.close()
+        log_file.close()
+        envs.close()
+    return last
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m arena_planners.drl.train", description=__doc__.splitlines()[0])
+    ap.add_argument("--config", default=str(DEFAULT_CONFIG), help="training config (ROS-style sections)")
+    ap.add_argument("--out", required=True, help="run folder (progress.csv, checkpoint.pt, model.pt, ...)")
+    ap.add_argument("--resume", action="store_true", help="continue from --out/checkpoint.pt")
+    ap.add_argument("--seed", type=int, default=None, help="override train.seed")
+    ap.add_argument("--total-steps", type=int, default=None, help="override ppo.total_steps")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = ap.parse_args(argv)
+    try:
+        overrides: dict[str, dict] = {}
+        if args.seed is not None:
+            overrides.setdefault("train", {})["seed"] = args.seed
+        if args.total_steps is not None:
+            overrides.setdefault("ppo", {})["total_steps"] = args.total_steps
+        if args.resume:
+            cfg_path = Path(args.out) / "config.yaml"
+            if not cfg_path.is_file():
+                raise ConfigError(f"{cfg_path}: no config of the run to resume")
+            cfg = load_config(cfg_path, overrides)
+        else:
+            cfg = load_config(args.config, overrides)
+        last = train(cfg, Path(args.out), resume=args.resume, progress=not args.no_progress)
+    except ArenaError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    if last:
+        print(f"done: {last['env_steps']} env steps in {last['time_s'] / 60:.1f} min, stage {last['stage']}, "
+              f"last update success {last['success']:.2f}, rolling success {last['rolling_success']:.2f}; "
+              f"model {Path(args.out) / 'model.pt'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
