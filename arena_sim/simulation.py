@@ -48,14 +48,15 @@ class SimParams:
     mode: str = param("evaluation", choices=("evaluation", "training"),
                       help="evaluation: collisions are counted, the episode runs to goal or timeout; "
                            "training: a collision ends the episode")
-    timeout_s: float = param(180.0, 0.1, 1e6, help="episode time limit [s]")
+    timeout_s: float = param(180.0, 0.1, 3600.0, help="episode time limit [s]")
     goal_radius: float = param(0.3, 0.01, 5.0, help="goal reached when the robot centre is this close [m]")
     contact_release: float = param(0.05, 0.0, 1.0, help="a contact ends when the gap exceeds this [m]")
     obstacle_wander_range: float = param(8.0, 0.5, 100.0,
                                          help="random-motion obstacles pick targets within this half-size [m]")
     obstacle_start_clearance: float = param(1.0, 0.0, 20.0,
                                             help="random obstacles spawn at least this far from the robot start [m]")
-    record_trajectory: bool = param(True, help="keep the trajectory for episode_end")
+    record_trajectory: bool = param(True, help="keep the trajectory for episode_end "
+                                          "(a (timeout_s / dt + 1) x 4 buffer per world; switch off for training)")
 
     @classmethod
     def load(cls, path=SIM_PARAMS_FILE, overrides: dict | None = None) -> "SimParams":
@@ -241,6 +242,13 @@ class BatchedSimulation:
             for i in range(n):
                 self._worlds[i], self._scenarios[i] = worlds[i], scenarios[i]
                 self._place_world(i, worlds[i])
+
+    def close(self) -> None:
+        """Stop the worker threads (the simulator stays usable single-threaded)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+            self.threads = 1
 
     # --- storage ---------------------------------------------------------------------
     def _alloc_obstacles(self, k: int, m: int, b: int) -> None:
@@ -434,6 +442,8 @@ class BatchedSimulation:
         """End world i's episode from outside (``stalled``, ``aborted``); returns episode_end."""
         if reason not in ("goal", "timeout", "stalled", "aborted", "collision"):
             raise ValueError(f"unknown episode end reason {reason!r}")
+        if not self.running[i]:
+            raise RuntimeError(f"world {i} has no running episode to end")
         return self._episode_end(i, reason)
 
     # --- views ---------------------------------------------------------------------

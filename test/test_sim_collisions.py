@@ -39,7 +39,9 @@ def test_wall_blocks_robot_and_counts_once_per_contact():
     assert len([e for e in ev if e["type"] == "collision"]) == 1
     end = sim.end("aborted")
     assert end["collisions"] == 2 and len(end["collision_positions"]) == 2
-    assert sim.done
+    assert end["reason"] == "aborted" and sim.done
+    with pytest.raises(RuntimeError):
+        sim.end("stalled")
 
 
 def test_robot_cannot_pass_through_a_thin_wall():
