@@ -135,7 +135,8 @@ def plot_trajectories(rows: list[dict], traj_dir: Path, out_dir: Path, robot_rad
         world = worlds[map_]
         cell_rows = [r for r in rows if (r["map"], r["obstacles"], r["speed"]) == (map_, n, v)]
         planners = list(dict.fromkeys(r["planner"] for r in cell_rows))
-        fig, ax = plt.subplots(figsize=(7, 7))
+        aspect = world.height_m / world.width_m if world is not None else 1.0
+        fig, ax = plt.subplots(figsize=(7, min(12.0, max(3.0, 6.2 * aspect + 0.8))))
         if world is not None:
             x0, y0 = world.origin
             ax.imshow(world.occupied, origin="lower", cmap="Greys", vmin=0, vmax=1.6, interpolation="nearest",
