@@ -69,7 +69,9 @@ def plot_metrics(summary: list[dict], out_dir: Path) -> list[Path]:
                 for ax, (key, label) in zip(axes, METRICS):
                     ax.plot(xs, [s[key] for _, s in pts], marker="o", color=COLORS[pi % len(COLORS)],
                             alpha=alpha[v], label=f"{planner}, {v:g} m/s")
+        counts = sorted({s["obstacles"] for s in cells})
         for ax, (_, label) in zip(axes, METRICS):
+            ax.set_xticks(counts)
             ax.set_xlabel("dynamic obstacles")
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
@@ -98,6 +100,7 @@ def plot_metrics(summary: list[dict], out_dir: Path) -> list[Path]:
         axes[0].set_ylabel("Collisions (all obstacle counts)")
         axes[1].set_ylabel("Time [s] (lower is better)")
         for ax in axes:
+            ax.set_xticks(speeds)
             ax.set_xlabel("obstacle speed [m/s]")
             ax.grid(alpha=0.3)
         axes[1].legend(fontsize=8)
