@@ -24,6 +24,7 @@ import numpy as np
 from arena_eval.metrics import EVENT_SCHEMA
 from arena_sim.errors import PlanningError
 
+
 class _NoCodec:
     """Round trips that change nothing (``codec_roundtrip=False``: faster, not wire-exact)."""
 
