@@ -95,10 +95,11 @@ def median_ms(fn, repeats: int) -> float:
     return statistics.median(ts) * 1e3
 
 
-def bench_case(label, world, start_xy, goal_xy, repeats, py_repeats):
+def bench_case(label, world, start_xy, goal_xy, repeats, py_repeats, margin):
     rows = []
     for jps, smoothing in ((True, True), (True, False), (False, True)):
-        planner = AStarPlanner(RobotParams.load(), AStarParams(smoothing=smoothing, jump_points=jps))
+        params = AStarParams.load(overrides={"smoothing": smoothing, "jump_points": jps, "inflation_margin": margin})
+        planner = AStarPlanner(RobotParams.load(), params)
         planner.plan(world, start_xy, goal_xy)  # JIT load + static-grid cache
         ms = median_ms(lambda: planner.plan(world, start_xy, goal_xy), repeats)
         rows.append((f"arena plan ({'jump points' if jps else 'plain A*'}, "
@@ -126,7 +127,8 @@ def bench_case(label, world, start_xy, goal_xy, repeats, py_repeats):
                           repeats)
         rows.append(("pyastar2d 8-conn (C++)", pa_ms))
     assert abs(py_cost - cost) < 1e-6 * max(1.0, cost), (py_cost, cost)  # same graph, same optimum
-    print(f"\n{label}: grid {blocked.shape[1]} x {blocked.shape[0]}, cells {s} -> {g}, "
+    print(f"\n{label}: grid {blocked.shape[1]} x {blocked.shape[0]}, inflation {planner.inflation_radius:.2f} m "
+          f"({blocked.mean():.0%} blocked), cells {s} -> {g}, "
           f"octile cost {cost:.3f} cells (= {cost * world.resolution:.2f} m), python baseline agrees")
     print(f"  {'planner':52s} {'median ms':>10s} {'vs python':>10s}")
     for name, ms in rows:
@@ -141,10 +143,15 @@ def main():
     args = ap.parse_args()
     office = World.from_name_or_path("office")
     # Bottom-left room to top-right room: the path crosses the corridor and several doors.
-    bench_case("office", office, (1.5, 1.5), (23.5, 23.5), args.repeats, max(3, args.python_repeats))
+    # The shipped inflation margin (params/global_planner.yaml).
+    bench_case("office", office, (1.5, 1.5), (23.5, 23.5), args.repeats, max(3, args.python_repeats),
+               AStarParams.load().inflation_margin)
     world = random_world()
     far = world.width_m - 0.5
-    rows = bench_case("random 1000 x 1000 (20% rectangles)", world, (0.5, 0.5), (far, far), args.repeats, args.python_repeats)
+    # A fixed 0.35 m inflation (margin 0.05 m), so the benchmark grid does not change with the
+    # parameter file and 20% rectangles still leave a way through.
+    rows = bench_case("random 1000 x 1000 (20% rectangles)", world, (0.5, 0.5), (far, far), args.repeats,
+                      args.python_repeats, 0.05)
     print(f"RESULT astar_1000_ms={rows[0][1]:.1f} ms")
 
 
