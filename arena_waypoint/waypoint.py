@@ -119,18 +119,19 @@ class WaypointGenerator:
     """Subgoal selection and replan decisions (spatial horizon or subsample baseline).
 
     ``reset(goal_xy)`` at each episode start; then per observation ``needs_plan``,
-    ``set_plan`` when it asked, and ``update``. ``needs_plan`` returns ``"initial"`` when no
-    plan is held, else ``no_intersection``, ``off_course``, ``stuck`` or ``None``.
+    ``set_plan`` (or ``plan_failed``) when it asked, and ``update``. ``needs_plan`` returns
+    ``"initial"`` when no plan is held, else ``no_intersection``, ``off_course``, ``stuck`` or
+    ``None``.
     """
 
     def __init__(self, params: WaypointParams | None = None):
         self.params = params if params is not None else WaypointParams()
         self._t_lim_ns = int(round(self.params.t_lim * 1e9))
         self.goal: np.ndarray | None = None
-        self.reset_state()
+        self._clear()
 
     # --- episode and plan -----------------------------------------------------------------
-    def reset_state(self) -> None:
+    def _clear(self) -> None:
         self._path: _Path | None = None
         self._samples: np.ndarray | None = None  # subsample mode: arc lengths of the samples
         self._sample_idx = 0
@@ -145,7 +146,7 @@ class WaypointGenerator:
         if goal.size != 2 or not np.all(np.isfinite(goal)):
             raise PlanningError(f"goal {goal_xy!r} must be a finite (x, y) position in metres")
         self.goal = goal.copy()
-        self.reset_state()
+        self._clear()
 
     @property
     def path(self) -> np.ndarray | None:
