@@ -140,12 +140,19 @@ def _step_world(i, cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose
 @njit(cache=True, nogil=True)
 def _step_range(lo, hi, cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps,
                 path_m, running, status, wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi, wdir,
-                active, trig, obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new):
-    """Step worlds lo..hi-1. Releases the GIL: threads may step disjoint ranges at once."""
+                active, trig, obs_contact, rbuf, rpos, refill_at, traj, scan, new_wall, new_obs, n_new):
+    """Step worlds lo..hi-1; True when a world's random buffer needs a refill.
+
+    Releases the GIL: threads may step disjoint ranges at once.
+    """
+    low = False
     for i in range(lo, hi):
         _step_world(i, cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps,
                     path_m, running, status, wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi,
                     wdir, active, trig, obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new)
+        if rpos[i] > refill_at[i]:
+            low = True
+    return low
 
 
 # --- batched simulator ---------------------------------------------------------------------
@@ -231,6 +238,7 @@ class BatchedSimulation:
         self._n_new = np.zeros(n, dtype=np.int64)
         self._rng_buf: list[np.random.Generator | None] = [None] * n
         self._buf_len = np.zeros(n, dtype=np.int64)
+        self._refill_at = np.zeros(n, dtype=np.int64)
         self.episode = np.zeros(n, dtype=np.int64)
         self._collision_positions: list[list] = [[] for _ in range(n)]
         self._cmd = np.zeros((n, 2))
@@ -340,6 +348,7 @@ class BatchedSimulation:
         self._obs_contact[i] = False
         self.n_obs[i] = k
         self._buf_len[i] = blen
+        self._refill_at[i] = blen - obstacles_mod.draws_per_step(k)
         self._refill(i)
         self.pose[i] = start
         self.vel[i] = 0.0
@@ -384,29 +393,29 @@ class BatchedSimulation:
                          truncated=st == TIMEOUT, reason=st.copy(), collided=self._n_new.copy(), events=events)
 
     def _step_arrays(self, cmd) -> None:
-        cmd = np.asarray(cmd, dtype=np.float64)
+        cmd = np.ascontiguousarray(cmd, dtype=np.float64)
         if cmd.shape != (self.n, 2):
             raise ValueError(f"cmd must have shape ({self.n}, 2), got {cmd.shape}")
-        args = (np.ascontiguousarray(cmd), self._lim, self._fp, self._ip, self._beam_cos, self._beam_sin,
+        args = (cmd, self._lim, self._fp, self._ip, self._beam_cos, self._beam_sin,
                 self._dstack, self._slot, self._geo, self.pose, self.vel, self.goal, self.stamp, self.steps,
                 self.path_m, self.running, self.status, self.wall_contact, self.n_obs, self._obs, self._speed,
                 self._kind, self._target, self._prev, self._wp, self._nwp, self._wpi, self._wdir, self._active,
-                self._trig, self._obs_contact, self._rbuf, self._rpos, self._traj, self.scan, self._new_wall,
-                self._new_obs, self._n_new)
+                self._trig, self._obs_contact, self._rbuf, self._rpos, self._refill_at, self._traj, self.scan,
+                self._new_wall, self._new_obs, self._n_new)
         if self._pool is None:
-            _step_range(0, self.n, *args)
+            low = _step_range(0, self.n, *args)
         else:
             # Disjoint world ranges on worker threads (the kernel releases the GIL); each world's
             # result is the same as in the serial loop.
             bounds = np.linspace(0, self.n, self.threads + 1).astype(int)
             futures = [self._pool.submit(_step_range, int(lo), int(hi), *args)
                        for lo, hi in zip(bounds[1:-1], bounds[2:])]
-            _step_range(int(bounds[0]), int(bounds[1]), *args)
+            low = _step_range(int(bounds[0]), int(bounds[1]), *args)
             for f in futures:
-                f.result()
-        low = self._rpos > self._buf_len - self.n_obs * obstacles_mod.MAX_LEGS * obstacles_mod.RANDOM_TRIES * 2
-        if low.any():
-            for i in np.flatnonzero(low):
+                low = f.result() or low
+        if low:
+            # Before the next step each world holds at least one step's worth of random numbers.
+            for i in np.flatnonzero(self._rpos > self._refill_at):
                 self._refill(int(i))
 
     def _events(self, i: int) -> list[dict]:
