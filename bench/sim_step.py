@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import statistics
 import time
 
@@ -76,32 +77,36 @@ def naive_steps_per_s(world, obstacles, robot, n_steps):
 
 
 def single_steps_per_s(sim, n_steps, seed):
+    """(steps per wall second, CPU seconds per step)."""
     sim.reset(seed)
-    elapsed, k = 0.0, 0
+    elapsed, cpu, k = 0.0, 0.0, 0
     while k < n_steps:
         v, w = (float(c) for c in policy(k)[0])
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         sim.step(v, w)
         elapsed += time.perf_counter() - t0
+        cpu += time.process_time() - c0
         k += 1
         if sim.done:
             sim.reset(seed + k)
-    return n_steps / elapsed
+    return n_steps / elapsed, cpu / n_steps
 
 
 def batched_world_steps_per_s(bsim, n_steps, seed):
     n = bsim.n
+    """(world-steps per wall second, CPU seconds per world-step)."""
     for i in range(n):
         bsim.reset_world(i, seed + i)
-    elapsed = 0.0
+    elapsed, cpu = 0.0, 0.0
     for k in range(n_steps):
         cmd = policy(k, n)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = bsim.step(cmd)
         elapsed += time.perf_counter() - t0
+        cpu += time.process_time() - c0
         for i in np.flatnonzero(out.terminated | out.truncated):
             bsim.reset_world(int(i), seed + 1000 * k + int(i))
-    return n * n_steps / elapsed
+    return n * n_steps / elapsed, cpu / (n * n_steps)
 
 
 def main() -> None:
@@ -121,17 +126,26 @@ def main() -> None:
     batched_world_steps_per_s(bsim, 5, 0)
     obs, _ = sim.reset(0)
 
-    naive, single, batched = [], [], []
+    print(f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f} at start; "
+          f"{bsim.threads} threads for the batch", flush=True)
+    naive, single, batched, cpu1, cpu64 = [], [], [], [], []
     for r in range(args.repeats):
         naive.append(naive_steps_per_s(world, obs.obstacles, robot, args.naive_steps))
-        single.append(single_steps_per_s(sim, args.steps, 100 * r))
-        batched.append(batched_world_steps_per_s(bsim, args.batched_steps, 100 * r))
+        rate, cpu = single_steps_per_s(sim, args.steps, 100 * r)
+        single.append(rate)
+        cpu1.append(cpu)
+        rate, cpu = batched_world_steps_per_s(bsim, args.batched_steps, 100 * r)
+        batched.append(rate)
+        cpu64.append(cpu)
         print(f"repeat {r}: naive {naive[-1]:.1f} steps/s, single {single[-1]:.0f} steps/s, "
               f"batched64 {batched[-1]:.0f} world-steps/s", flush=True)
     nv, sg, bt = (statistics.median(x) for x in (naive, single, batched))
     print(f"naive Python ray-marcher: {nv:.1f} steps/s (median of {args.repeats})")
-    print(f"single world: {sg:.0f} steps/s = {sg / nv:.0f}x naive (target >= 5000)")
-    print(f"batched 64 worlds: {bt:.0f} world-steps/s = {bt / nv:.0f}x naive (target >= 30000)")
+    print(f"single world: {sg:.0f} steps/s = {sg / nv:.0f}x naive (target >= 5000); "
+          f"CPU {statistics.median(cpu1) * 1e6:.0f} us/step")
+    print(f"batched 64 worlds: {bt:.0f} world-steps/s = {bt / nv:.0f}x naive (target >= 30000); "
+          f"CPU {statistics.median(cpu64) * 1e6:.0f} us/world-step")
+    print(f"load average {os.getloadavg()[0]:.1f} at the end (other processes share the cores)")
     print(f"RESULT sim_single_steps_per_s={sg:.0f} steps/s")
     print(f"RESULT sim_batched64_world_steps_per_s={bt:.0f} steps/s")
 
