@@ -5,12 +5,14 @@ within one control step under the acceleration limits of params/robot.yaml, inte
 the velocity limits. A grid of (v, w) samples in that window is forward-simulated as
 constant-velocity arcs over ``sim_time``; each arc is scored on
 
-- heading: angle between the arc's final heading and the bearing to the subgoal,
+- heading: angle between the heading and the bearing to the subgoal, at the pose where the
+  robot stops after one step at (v, w) and full braking (as Fox et al. evaluate it),
 - goal: distance still to go along the local plan (which ends at the subgoal) from the arc's end,
-- path: distance from the arc's end to the local plan,
+- path: distance from the arc's end (and from a point ahead of the stop pose) to the local plan,
 - clearance: distance of the robot disc to the nearest scan point, over the whole swept arc
   (computed exactly for the continuous arc, not at sampled points) and at the arc's end,
-- speed: how far v is below v_max,
+- speed: how far the arc's displacement falls short of v_max * sim_time (its ground speed;
+  plain v would reward tight loops, which w_max = 2.7 rad/s over 2 s makes possible),
 
 and the cheapest admissible arc's (v, w) is the command. An arc is admissible when the robot
 can brake to a stop before it comes within ``safety_margin`` of a scan hit (Fox et al.'s
@@ -41,14 +43,14 @@ class DWAParams:
     v_samples: int = param(9, 2, 101, help="linear velocity samples across the dynamic window")
     w_samples: int = param(15, 3, 201, help="angular velocity samples across the dynamic window")
     sim_time: float = param(2.0, 0.2, 10.0, help="forward-simulation horizon of each arc [s]")
-    safety_margin: float = param(0.05, 0.0, 1.0, help="arcs on which the robot cannot stop before coming this close (disc to scan hit) are inadmissible [m]")
+    safety_margin: float = param(0.1, 0.0, 1.0, help="arcs on which the robot cannot stop before coming this close (disc to scan hit) are inadmissible [m]")
     clearance_max: float = param(0.5, 0.01, 5.0, help="clearance beyond the margin at which the clearance cost is zero [m]")
-    forward_point_distance: float = param(0.3, 0.0, 5.0, help="the path cost is taken this far ahead of each arc's end [m]")
+    forward_point_distance: float = param(0.3, 0.0, 5.0, help="the path cost also counts a point this far ahead of the stop pose [m]")
     weight_heading: float = param(0.4, 0.0, 100.0, help="weight of the heading-to-subgoal cost")
     weight_goal: float = param(1.0, 0.0, 100.0, help="weight of the distance-to-go along the local plan")
     weight_path: float = param(0.6, 0.0, 100.0, help="weight of the distance from the local plan")
-    weight_clearance: float = param(1.5, 0.0, 100.0, help="weight of the obstacle clearance cost")
-    weight_speed: float = param(0.2, 0.0, 100.0, help="weight of the speed cost (prefer fast arcs)")
+    weight_clearance: float = param(3.0, 0.0, 100.0, help="weight of the obstacle clearance cost")
+    weight_speed: float = param(0.2, 0.0, 100.0, help="weight of the speed cost (prefer arcs that cover ground fast)")
 
 
 def dynamic_window(v0: float, w0: float, robot, dt: float) -> tuple[float, float, float, float]:
@@ -251,33 +253,44 @@ class DWAPlanner(LocalPlanner):
         if not (admissible & (v > 1e-9)).any():
             return self._turn_away(obs, v, w, admissible, near_bearing)
 
+        # Heading is judged at the pose where the robot would stop after one control step at
+        # (v, w) and full braking (Fox et al.), not at the arc's end: over sim_time, a fast
+        # turn sweeps past a full circle and its end heading would be an alias.
+        dt = robot.control_dt
+        t_stop = dt + np.abs(v) / (2.0 * robot.acc_v)
+        xs, ys, _ = arc_ends(v, w, t_stop)
+        th_stop = w * dt + np.sign(w) * w * w / (2.0 * robot.acc_w)
         goal = to_robot_frame(obs.subgoal, obs.pose)
-        end = np.stack([x, y], 1)
-        to_goal = goal[None, :] - end
+        to_goal = goal[None, :] - np.stack([xs, ys], 1)
         goal_dist = np.linalg.norm(to_goal, axis=1)
-        bearing = np.arctan2(to_goal[:, 1], to_goal[:, 0]) - th
+        bearing = np.arctan2(to_goal[:, 1], to_goal[:, 0]) - th_stop
         heading = np.abs(np.arctan2(np.sin(bearing), np.cos(bearing))) / np.pi
         heading *= np.minimum(goal_dist / self._reach, 1.0)  # the bearing is meaningless at the goal
         # Goal cost: the distance still to go along the local plan (ending at the subgoal) from
         # the arc end's foot on it, not the straight line that would pull through walls.
         plan = self._plan(obs)
         plan_r = to_robot_frame(plan, obs.pose)
-        _, along = project_on_polyline(end, plan_r)
+        end = np.stack([x, y], 1)
+        d_plan, along = project_on_polyline(end, plan_r)
         to_go = np.sum(np.linalg.norm(np.diff(plan, axis=0), axis=1)) - along
-        # Path cost: distance to the local plan of a point ahead of the arc's end (as Nav2's
-        # DWB aligns to the path), so turning on the spot towards the plan scores better than
-        # staying put; the point draws in near the subgoal, where the plan ends.
-        ahead = np.minimum(p.forward_point_distance, goal_dist)[:, None]
-        path, _ = project_on_polyline(end + ahead * np.stack([np.cos(th), np.sin(th)], 1), plan_r)
+        # Path cost: the arc end's distance to the local plan, averaged with that of a point
+        # ahead of the stop pose (as Nav2's DWB aligns to the path), so turning on the spot
+        # towards the plan scores better than staying put; the point draws in near the subgoal.
+        ahead = np.minimum(p.forward_point_distance, goal_dist)
+        nose = np.stack([xs + ahead * np.cos(th_stop), ys + ahead * np.sin(th_stop)], 1)
+        path = 0.5 * (d_plan + project_on_polyline(nose, plan_r)[0])
         # The clearance cost keeps its slope inside the margin, and the arc end's clearance
         # counts too, so arcs leading out of the margin win there.
         span = p.safety_margin + p.clearance_max
         free = 0.5 * (np.clip(dmin - robot.radius, 0.0, span) + np.clip(d_end - robot.radius, 0.0, span))
+        # ... and fades within reach of the subgoal, which would stay out of reach next to a wall
+        # otherwise (admissibility still keeps the margin).
+        near_goal = np.minimum(np.linalg.norm(goal[None, :] - end, axis=1) / self._reach, 1.0)
         cost = (p.weight_heading * heading
                 + p.weight_goal * to_go / self._reach
                 + p.weight_path * path / self._reach
-                + p.weight_clearance * (1.0 - free / span)
-                + p.weight_speed * (robot.v_max - v) / max(robot.v_max - robot.v_min, 1e-9))
+                + p.weight_clearance * (1.0 - free / span) * near_goal
+                + p.weight_speed * (1.0 - np.hypot(x, y) / self._reach))
         cost[~admissible] = np.inf
         best = int(np.argmin(cost))
         return float(v[best]), float(w[best])

@@ -77,12 +77,15 @@ def straight_plan(start_xy, goal_xy, spacing: float = 0.05) -> np.ndarray:
 
 
 def local_plan_from(path: np.ndarray, xy) -> np.ndarray:
-    """The global ``path`` from the robot on, as the waypoint generator hands it over: the
-    robot's position, then the path after the vertex nearest to it (path densified to 5 cm)."""
+    """The global ``path`` from the robot's closest point on it on, as the waypoint generator
+    hands it over (arena_waypoint: the path from that point to the subgoal)."""
     path = np.asarray(path, float)
-    dense = np.vstack([straight_plan(a, b)[:-1] for a, b in zip(path[:-1], path[1:])] + [path[-1:]])
-    i = int(np.argmin(np.linalg.norm(dense - np.asarray(xy)[None], axis=1)))
-    return np.vstack([np.asarray(xy, float)[None], dense[i + 1:]]) if i + 1 < len(dense) else np.array([xy, path[-1]], float)
+    p = np.asarray(xy, float)
+    a, e = path[:-1], np.diff(path, axis=0)
+    s = np.clip(((p - a) * e).sum(1) / np.maximum((e * e).sum(1), 1e-12), 0.0, 1.0)
+    foot = a + s[:, None] * e
+    i = int(np.argmin(np.linalg.norm(foot - p, axis=1)))
+    return np.vstack([foot[i], path[i + 1:]])
 
 
 def make_obs(world: TinyWorld, pose, velocity, subgoal, local_plan=None, t: float = 0.0,

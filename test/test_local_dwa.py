@@ -52,7 +52,7 @@ def test_dynamic_window_is_the_reachable_set_inside_the_limits():
 
 
 def test_turns_towards_the_plan_when_blocked_ahead():
-    """A wall 2 cm beyond the margin dead ahead: no forward arc can stop in time, so it turns."""
+    """A wall 6 cm ahead of the disc (inside the margin): no forward arc is admissible, so it turns."""
     from local_planner_world import TinyWorld, make_obs
     planner = make_planner("dwa")
     world = TinyWorld(walls=np.array([[0.36, -3.0, 0.36, 3.0]]))

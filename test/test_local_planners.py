@@ -13,13 +13,14 @@ from arena_planners.base import make_planner
 from arena_sim.types import RobotParams
 from local_planner_world import TinyWorld, closed_loop
 
-PLANNERS = ["dwa"]
+PLANNERS = ["dwa", "mpc"]
 ROBOT = RobotParams.load()
 EPS = 1e-6
 
 
-@pytest.fixture(params=PLANNERS)
+@pytest.fixture(params=PLANNERS, scope="module")
 def planner(request):
+    # Built once per module (MPC builds its NLP); closed_loop calls reset() before each run.
     return make_planner(request.param, ROBOT)
 
 
@@ -73,10 +74,11 @@ def test_steers_around_a_short_wall_along_the_plan(planner):
     assert_commands_valid(run)
 
 
-@pytest.mark.parametrize("circle", [[1.5, -0.7, 0.0, 0.2, 0.3], [1.5, 0.9, 0.0, -0.2, 0.3]],
-                         ids=["from_right", "from_left"])
-def test_avoids_a_crossing_obstacle(planner, circle):
-    world = TinyWorld(circles=np.array([circle]))
+@pytest.mark.parametrize("x_cross, speed, y0", [(1.2, 0.2, 1.0), (1.5, 0.2, 0.6), (1.8, 0.1, 0.6)])
+@pytest.mark.parametrize("side", [-1, 1], ids=["from_right", "from_left"])
+def test_avoids_a_crossing_obstacle(planner, x_cross, speed, y0, side):
+    """A disc (r 0.3 m) crosses the robot's way at x_cross, timed so a blind robot is hit."""
+    world = TinyWorld(circles=np.array([[x_cross, side * y0, 0.0, -side * speed, 0.3]]))
     assert blind_gap(world, [0, 0, 0], [2.5, 0], 150) < 0  # the crossing is a real threat
     run = closed_loop(planner, world, [0.0, 0.0, 0.0], [2.5, 0.0], 300)
     assert run.min_gap(ROBOT.radius) > 0.0
@@ -94,9 +96,9 @@ def test_recovers_from_a_start_inside_the_margin(planner, case):
         path, goal = np.array([[0.0, 0.0], [0.3, -0.7], [1.0, -0.7], [2.0, 0.0]]), [2.0, 0.0]
     run = closed_loop(planner, world, [0.0, 0.0, 0.0], goal, 350, path=path)
     assert run.min_gap(ROBOT.radius) > 0.0
-    # It leaves the safety margin (0.05 m or more for every planner) within 3 s.
+    # It leaves its safety margin within 3 s.
     gap = run.clearance - ROBOT.radius
-    assert np.any(gap[: int(3.0 / ROBOT.control_dt) + 1] > 0.05)
+    assert np.any(gap[: int(3.0 / ROBOT.control_dt) + 1] > planner.params.safety_margin)
     assert run.reached_step is not None, run.poses[-1]
     assert_commands_valid(run)
 
