@@ -19,7 +19,8 @@ the next request waits t_lim; without a plan, ``update`` answers the goal and [r
 Topics: /odom, /goal_pose (reliable, transient_local) in; /subgoal, /local_plan out;
 /arena/events (reliable, keep_all, transient_local) both ways: ``replan`` events out, and
 the simulator's ``episode_start`` events in, to learn the episode index a replan belongs to
-(a replan waits, unpublished, until the start of its episode is known). Lockstep
+(a replan waits, unpublished, until the start of its episode is known), and the
+``episode_end`` events, whose terminal observation (same stamp) awaits no answer. Lockstep
 robustness: a duplicate /odom(t_k) gets the cached answer again; a duplicate that arrives
 while t_k's plan is in flight is ignored. ``~/reset`` (std_srvs/Trigger) forgets goal, plan
 and buffers; observations before the next /goal_pose wait for it, and only the newest waits
@@ -91,6 +92,7 @@ class WaypointNode(Node):
         self._episode_starts: list[tuple[int, int]] = []  # (stamp, episode) of episode_start events
         self._episode_floor = -1  # the current episode's start is stamped after this
         self._unsent_events: list[dict] = []  # replans whose episode is not known yet
+        self._terminal_stamps: set[int] = set()  # stamps of episode_end events (exact match)
         self.answered = self.resent = self.replans = self.plan_failures = 0
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
 
@@ -123,6 +125,8 @@ class WaypointNode(Node):
             return
         if self._inflight is not None and self._inflight.stamp == stamp:
             return  # its answer comes with the plan
+        if stamp in self._terminal_stamps:
+            return
         if stamp <= self._floor or stamp < self._goal_stamp:
             return  # stale: answered already, or from before this goal
         self._newest = max(self._newest, stamp)
@@ -152,18 +156,22 @@ class WaypointNode(Node):
         self._drain()
 
     def _on_event(self, msg) -> None:
-        if '"episode_start"' not in msg.data:
-            return  # cheap filter: episode_end events carry whole trajectories
+        if '"episode_start"' not in msg.data and '"episode_end"' not in msg.data:
+            return  # cheap filter: the others do not concern us
         try:
             ev = codec.decode_event(msg)
         except codec.MessageError as e:
             self.get_logger().error(f"skipping malformed event: {e}")
             return
-        if ev["type"] != "episode_start":
-            return
-        self._episode_starts.append((int(ev["stamp"]), int(ev["episode"])))
-        self._episode_starts = self._episode_starts[-MAX_EPISODE_STARTS:]
-        self._flush_events()
+        if ev["type"] == "episode_start":
+            self._episode_starts.append((int(ev["stamp"]), int(ev["episode"])))
+            self._episode_starts = self._episode_starts[-MAX_EPISODE_STARTS:]
+            self._flush_events()
+        elif ev["type"] == "episode_end":
+            # The terminal observation (stamped like episode_end) awaits no command: the
+            # headless loop never shows it to the waypoint step, so neither do we.
+            self._terminal_stamps = ({int(ev["stamp"])} | self._terminal_stamps) if len(
+                self._terminal_stamps) < MAX_EPISODE_STARTS else {int(ev["stamp"])}
 
     def _on_reset(self, request, response):
         self._epoch += 1
@@ -274,6 +282,8 @@ class WaypointNode(Node):
     def _flush_events(self) -> None:
         keep = []
         for ev in self._unsent_events:
+            if ev["stamp"] in self._terminal_stamps:
+                continue  # planned for a terminal observation that raced its episode_end
             k = self._episode_at(ev["stamp"])
             if k is None:
                 keep.append(ev)

@@ -215,3 +215,19 @@ def test_malformed_odom_is_skipped(graph):
     probe.pub("/odom", odom(6 * DT, 1.0, 1.0))
     wait_for(lambda: len(probe.received["/subgoal"]) == 1, what="the good odom answered")
     assert codec.time_to_stamp(probe.received["/subgoal"][0].header.stamp) == 6 * DT
+
+
+def test_terminal_observation_after_episode_end_gets_no_answer(graph):
+    h, node, planner, probe = graph
+    probe.pub("/goal_pose", codec.encode_goal(GOAL, 5 * DT))
+    probe.pub("/odom", odom(5 * DT, 1.0, 1.0))
+    wait_for(lambda: len(probe.received["/subgoal"]) == 1, what="first answer")
+    probe.pub("/arena/events", codec.encode_event({
+        "schema": codec.EVENT_SCHEMA, "type": "episode_end", "episode": 0, "stamp": 6 * DT, "reason": "timeout",
+        "time_s": 0.1, "path_m": 0.0, "collisions": 0, "trajectory": [[0.0, 1.0, 1.0, 0.0]]}))
+    wait_for(lambda: 6 * DT in node._terminal_stamps, what="episode_end seen")
+    probe.pub("/odom", odom(6 * DT, 4.0, 4.0))  # the terminal observation, far off course
+    probe.pub("/odom", odom(7 * DT, 1.0, 1.0))  # (a later stamp still gets its answer)
+    wait_for(lambda: len(probe.received["/subgoal"]) == 2, what="the next stamp's answer")
+    assert codec.time_to_stamp(probe.received["/subgoal"][1].header.stamp) == 7 * DT
+    assert len(planner.requests) == 1 and replans(probe) == []
