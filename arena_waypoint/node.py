@@ -75,7 +75,7 @@ class WaypointNode(Node):
         super().__init__(NODE_NAME, **node_kwargs)
         cli_args = node_kwargs.get("cli_args")
         source = params_source(NODE_NAME, cli_args)
-        self._retry_ns = int(node_parameter(self, "plan_retry_s", 5.0, source) * 1e9)
+        self._retry_ns = int(node_parameter(self, "plan_retry_s", 1.0, source) * 1e9)
         self._cache_size = max(1, node_parameter(self, "answer_cache", 8, source))
         params = load_params(WaypointParams, node_params_file(NODE_NAME, PARAMS_FILE, cli_args), NODE_NAME,
                              core_parameters(self, self.NODE_KEYS))
@@ -178,9 +178,7 @@ class WaypointNode(Node):
         self._inflight = None
         self._waiting = None
         self._answers.clear()
-        self._goal, self._goal_stamp = None, 0
-        self.wg.goal = None
-        self.wg.reset_state()
+        self._goal, self._goal_stamp = None, 0  # wg.reset(goal) follows with the next /goal_pose
         self._floor = max(self._floor, self._newest)
         # The next episode's start event is stamped after every observation seen so far
         # (sim time continues across episodes), whether it came before this reset or after.

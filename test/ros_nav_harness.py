@@ -48,6 +48,8 @@ class RosHarness:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.nodes: list[Node] = []
         self._thread: threading.Thread | None = None
+        self.error: Exception | None = None
+        self._closing = False
 
     def add(self, node: Node) -> Node:
         self.nodes.append(node)
@@ -61,16 +63,21 @@ class RosHarness:
     def _spin(self) -> None:
         try:
             self.executor.spin()
-        except Exception:  # executor shut down / context gone while closing
-            pass
+        except Exception as e:  # a callback raised: the test fails at close()
+            if not self._closing:
+                self.error = e
 
     def close(self) -> None:
+        """Tear down; re-raises an exception a node's callback raised while spinning."""
+        self._closing = True
         self.executor.shutdown(timeout_sec=2.0)
         if self._thread is not None:
             self._thread.join(timeout=5.0)
         for n in self.nodes:
             n.destroy_node()
         rclpy.try_shutdown(context=self.context)
+        if self.error is not None:
+            raise AssertionError(f"a node callback raised: {self.error!r}") from self.error
 
 
 class Probe(Node):
@@ -100,14 +107,25 @@ class Probe(Node):
         for t in self.received:
             wait_for(lambda t=t: self.count_publishers(t) > 0, timeout, f"a publisher on {t}")
 
-    def call(self, srv_type, name: str, request, timeout: float = 30.0):
-        """Call a service from the test thread (the executor thread delivers the answer)."""
+    def call(self, srv_type, name: str, request, timeout: float = 30.0, resend_s: float = 2.0):
+        """Call a service from the test thread (the executor thread delivers the answer).
+
+        A request sent while the server has not yet matched our response reader gets no
+        answer (DDS discovery is per endpoint): like the simulator, re-send after ``resend_s``.
+        """
         cli = self.create_client(srv_type, name)
         try:
             if not cli.wait_for_service(timeout_sec=timeout):
                 raise AssertionError(f"service {name} not available")
-            fut = cli.call_async(request)
-            wait_for(fut.done, timeout, f"an answer from {name}")
-            return fut.result()
+            deadline = time.monotonic() + timeout
+            while True:
+                fut = cli.call_async(request)
+                try:
+                    wait_for(fut.done, min(resend_s, max(0.0, deadline - time.monotonic())), f"an answer from {name}")
+                    return fut.result()
+                except AssertionError:
+                    cli.remove_pending_request(fut)
+                    if time.monotonic() > deadline:
+                        raise
         finally:
             self.destroy_client(cli)
