@@ -33,7 +33,7 @@ from gymnasium.vector.utils import batch_space
 
 from arena_planners.astar import AStarParams, AStarPlanner
 from arena_planners.drl.curriculum import Stage
-from arena_planners.drl.observation import observation_vector
+from arena_planners.drl.observation import action_to_command, observation_vector
 from arena_planners.drl.reward import RewardParams, reward_terms, total
 from arena_planners.drl.subgoals import BatchedWaypoints
 from arena_planners.drl.worlds import WorldParams, random_world
@@ -127,7 +127,7 @@ class ArenaWorlds:
         stage, env, radius = self.stage, self.env, self.robot.radius
         for _attempt in range(20):
             if self._worlds[i] is None or self.world_age[i] >= env.world_episodes:
-                world = random_world(self.world_params, rng, boxes=stage.boxes)
+                world = random_world(self.world_params, rng, boxes=stage.boxes, walls_max=stage.walls)
                 free = np.flatnonzero(largest_component(world, radius).ravel())
                 if free.size < 2:
                     continue
@@ -191,8 +191,7 @@ class ArenaWorlds:
 
     def command(self, actions: np.ndarray) -> np.ndarray:
         """Normalised actions (n, 2) in [-1, 1] -> (v, w) commands in the robot's limits."""
-        a = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.n, 2), -1.0, 1.0)
-        return np.stack([(a[:, 0] + 1.0) * 0.5 * self.v_max, a[:, 1] * self.w_max], axis=1)
+        return action_to_command(np.asarray(actions).reshape(self.n, 2), self.v_max, self.w_max)
 
     def step(self, actions: np.ndarray):
         """Step every world; returns (obs, reward, terminated, truncated, reward terms, reason codes)."""
@@ -287,8 +286,9 @@ def _stage(stage) -> Stage:
         return DEFAULT_STAGE
     if isinstance(stage, Stage):
         return stage
+    walls = stage.get("walls")
     return Stage(index=int(stage.get("index", 0)), obstacles=int(stage["obstacles"]), speed=float(stage["speed"]),
-                 boxes=int(stage.get("boxes", 0)))
+                 boxes=int(stage.get("boxes", 0)), walls=None if walls is None else int(walls))
 
 
 if ENV_ID not in gymnasium.registry:

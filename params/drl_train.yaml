@@ -6,8 +6,8 @@ train:
     checkpoint_every: 20        # PPO updates between checkpoints (all worlds restart there: exact --resume)
     torch_threads: 1
     plot_every: 20
-    network_fc_size: 256        # two fully connected layers
-    network_memory_size: 128    # GRU hidden size
+    network_fc_size: 128        # two fully connected layers
+    network_memory_size: 64     # GRU hidden size
     network_log_std_init: -0.5
 ppo:
   ros__parameters:
@@ -52,9 +52,10 @@ reward:
     still_distance: 0.001
 curriculum:
   ros__parameters:
-    stage_obstacles: [0, 2, 4, 6, 8, 10, 14, 18, 22]
-    stage_speeds: [0.0, 0.1, 0.15, 0.2, 0.2, 0.25, 0.3, 0.3, 0.3]
-    stage_boxes: [0, 1, 2, 3, 4, 4, 5, 5, 6]
+    stage_obstacles: [0, 2, 4, 6, 8, 10, 12]
+    stage_speeds: [0.0, 0.1, 0.15, 0.2, 0.25, 0.3, 0.3]
+    stage_boxes: [0, 1, 2, 3, 4, 4, 5]
+    stage_walls: [0, 2, 4, 5, 5, 5, 5]           # most interior walls (stage 0: an empty room)
     start_stage: 0
     window: 200
     up_threshold: 0.85

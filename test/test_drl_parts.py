@@ -65,7 +65,7 @@ def test_each_reward_term_on_hand_made_transitions():
     prev = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
     pos = np.array([[0.03, 0.0], [-0.02, 0.0], [0.0, 0.0], [0.03, 0.0], [0.01, 0.0]])
     sub = np.array([[1.0, 0.0]] * 5)
-    min_range = np.array([2.0, 2.0, 2.0, 0.5, 2.0])
+    min_range = np.array([2.0, 2.0, 2.0, 0.35, 2.0])
     reached = np.array([False, False, False, False, True])
     collided = np.array([False, False, False, True, False])
     terms = reward_terms(p, prev, pos, sub, min_range, reached, collided)
@@ -94,7 +94,7 @@ def test_reward_params_validate():
 # -- curriculum ----------------------------------------------------------------------------------
 def test_curriculum_moves_up_and_down_on_a_scripted_success_sequence():
     logs = []
-    p = CurriculumParams(stage_obstacles=(0, 5, 10), stage_speeds=(0.0, 0.1, 0.2), stage_boxes=(0, 1, 2),
+    p = CurriculumParams(stage_obstacles=(0, 5, 10), stage_speeds=(0.0, 0.1, 0.2), stage_boxes=(0, 1, 2), stage_walls=(0, 1, 2),
                          window=10, up_threshold=0.8, down_threshold=0.3)
     c = Curriculum(p, log=logs.append)
     changed = [c.record(True, stage=0, step=i) for i in range(10)]
@@ -116,7 +116,7 @@ def test_curriculum_moves_up_and_down_on_a_scripted_success_sequence():
 
 
 def test_curriculum_stays_at_the_ends():
-    p = CurriculumParams(stage_obstacles=(0, 5), stage_speeds=(0.0, 0.1), stage_boxes=(0, 0), window=4,
+    p = CurriculumParams(stage_obstacles=(0, 5), stage_speeds=(0.0, 0.1), stage_boxes=(0, 0), stage_walls=(0, 0), window=4,
                          up_threshold=0.7, down_threshold=0.2)
     c = Curriculum(p)
     for _ in range(8):
@@ -128,7 +128,7 @@ def test_curriculum_stays_at_the_ends():
 
 
 @pytest.mark.parametrize("mapping, key", [
-    ({"stage_obstacles": [0, 1], "stage_speeds": [0.0], "stage_boxes": [0, 0]}, "same non-zero length"),
+    ({"stage_obstacles": [0, 1], "stage_speeds": [0.0], "stage_boxes": [0, 0], "stage_walls": [0, 0]}, "same non-zero length"),
     ({"start_stage": 20}, "start_stage"),
     ({"up_threshold": 0.4, "down_threshold": 0.5}, "down_threshold"),
     ({"window": 0}, "window"),

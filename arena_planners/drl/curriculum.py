@@ -1,6 +1,8 @@
 """Curriculum training: stages of increasing difficulty, moved by the rolling success rate.
 
-A stage is a number of dynamic obstacles, their speed (m/s) and a number of static boxes. The
+A stage is a number of dynamic obstacles, their speed (m/s), a number of static boxes and the most
+interior walls a training world may have (stage 0 of the default curriculum is an empty room, where
+the agent first learns to follow the subgoal). The
 agent moves up one stage when the success rate over the last ``window`` episodes *of the current
 stage* passes ``up_threshold`` and down one stage when it falls below ``down_threshold`` (the
 paper spawns more obstacles once a success threshold is reached and fewer if the success rate is
@@ -18,11 +20,11 @@ from arena_sim.params import param
 
 @dataclass(frozen=True)
 class CurriculumParams:
-    stage_obstacles: tuple[int, ...] = param((0, 2, 4, 6, 8, 10, 14, 18, 22), 0, 200,
-                                             help="dynamic obstacles per stage")
-    stage_speeds: tuple[float, ...] = param((0.0, 0.1, 0.15, 0.2, 0.2, 0.25, 0.3, 0.3, 0.3), 0.0, 5.0,
+    stage_obstacles: tuple[int, ...] = param((0, 2, 4, 6, 8, 10, 12), 0, 200, help="dynamic obstacles per stage")
+    stage_speeds: tuple[float, ...] = param((0.0, 0.1, 0.15, 0.2, 0.25, 0.3, 0.3), 0.0, 5.0,
                                             help="dynamic obstacle speed per stage [m/s]")
-    stage_boxes: tuple[int, ...] = param((0, 1, 2, 3, 4, 4, 5, 5, 6), 0, 100, help="static boxes per stage")
+    stage_boxes: tuple[int, ...] = param((0, 1, 2, 3, 4, 4, 5), 0, 100, help="static boxes per stage")
+    stage_walls: tuple[int, ...] = param((0, 2, 4, 5, 5, 5, 5), 0, 100, help="most interior walls per stage")
     start_stage: int = param(0, 0, 100, help="stage of the first episodes")
     window: int = param(200, 1, 100000, help="episodes in the rolling success rate")
     up_threshold: float = param(0.85, 0.0, 1.0, help="rolling success above which the stage goes up")
@@ -30,9 +32,10 @@ class CurriculumParams:
 
     def __post_init__(self):
         n = len(self.stage_obstacles)
-        if n == 0 or len(self.stage_speeds) != n or len(self.stage_boxes) != n:
-            raise ValueError(f"stage_obstacles, stage_speeds and stage_boxes must have the same non-zero length "
-                             f"(got {n}, {len(self.stage_speeds)}, {len(self.stage_boxes)})")
+        lengths = (n, len(self.stage_speeds), len(self.stage_boxes), len(self.stage_walls))
+        if n == 0 or len(set(lengths)) != 1:
+            raise ValueError(f"stage_obstacles, stage_speeds, stage_boxes and stage_walls must have the same non-zero "
+                             f"length (got {', '.join(map(str, lengths))})")
         if self.start_stage >= n:
             raise ValueError(f"key 'start_stage' = {self.start_stage} must be < the number of stages ({n})")
         if self.down_threshold >= self.up_threshold:
@@ -45,6 +48,7 @@ class Stage:
     obstacles: int
     speed: float
     boxes: int
+    walls: int | None = None  # most interior walls (None: the world parameters' walls_max)
 
 
 class Curriculum:
@@ -62,7 +66,7 @@ class Curriculum:
     @property
     def stage(self) -> Stage:
         p, i = self.params, self.index
-        return Stage(i, p.stage_obstacles[i], p.stage_speeds[i], p.stage_boxes[i])
+        return Stage(i, p.stage_obstacles[i], p.stage_speeds[i], p.stage_boxes[i], p.stage_walls[i])
 
     def success_rate(self) -> float:
         return sum(self.outcomes) / len(self.outcomes) if self.outcomes else 0.0
@@ -88,7 +92,7 @@ class Curriculum:
         self.outcomes.clear()
         s = self.stage
         self.log(f"curriculum: stage {change['from']} -> {new} at env step {step} (rolling success {rate:.2f}); "
-                 f"now {s.obstacles} obstacles at {s.speed} m/s, {s.boxes} boxes")
+                 f"now {s.obstacles} obstacles at {s.speed} m/s, {s.boxes} boxes, up to {s.walls} walls")
         return True
 
     # -- checkpointing (plain types only) ------------------------------------------------------

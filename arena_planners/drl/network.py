@@ -31,8 +31,8 @@ class NetworkConfig:
 
     scan_size: int = 344  # downsampled beams S
     range_max: float = 3.5  # m, scan normalisation
-    fc_size: int = 256  # width of the two fully connected layers
-    memory_size: int = 128  # GRU hidden size
+    fc_size: int = 128  # width of the two fully connected layers
+    memory_size: int = 64  # GRU hidden size
     log_std_init: float = -0.5  # initial log std of the normalised action
 
     @property

@@ -6,6 +6,8 @@
   ``range_max``;
 - the subgoal is given in polar coordinates in the robot frame (x forward, angle counter-clockwise
   positive, wrapped to [-pi, pi)).
+The action is normalised to [-1, 1]^2 in the policy and scaled here, at the boundary, to the
+robot's limits (``action_to_command``): v in [0, v_max], w in [-w_max, w_max].
 Every function works on a batch (leading dimensions) so the vectorised environment calls it once
 per step for all worlds.
 """
@@ -47,3 +49,9 @@ def observation_vector(scan: np.ndarray, pose: np.ndarray, subgoal: np.ndarray, 
     dist, ang = subgoal_polar(pose, subgoal)
     ds = downsample_scan(scan, size, range_max)
     return np.concatenate([ds, dist[..., None].astype(np.float32), ang[..., None].astype(np.float32)], axis=-1)
+
+
+def action_to_command(action: np.ndarray, v_max: float, w_max: float) -> np.ndarray:
+    """(..., 2) normalised actions (clipped to [-1, 1]) -> (..., 2) commands (v [m/s], w [rad/s])."""
+    a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+    return np.stack([(a[..., 0] + 1.0) * 0.5 * v_max, a[..., 1] * w_max], axis=-1)

@@ -45,8 +45,8 @@ class TrainParams:
     checkpoint_every: int = param(20, 1, 10**6, help="PPO updates between checkpoints (and world restarts)")
     torch_threads: int = param(1, 1, 256, help="torch.set_num_threads (fixed, for reproducible numbers)")
     plot_every: int = param(20, 1, 10**6, help="PPO updates between learning-curve redraws")
-    network_fc_size: int = param(256, 8, 4096, help="width of the two fully connected layers")
-    network_memory_size: int = param(128, 4, 4096, help="GRU hidden size")
+    network_fc_size: int = param(128, 8, 4096, help="width of the two fully connected layers")
+    network_memory_size: int = param(64, 4, 4096, help="GRU hidden size")
     network_log_std_init: float = param(-0.5, -10.0, 2.0, help="initial log std of the normalised action")
 
 
@@ -137,7 +137,7 @@ class EpisodeStats:
                 "episode_length": float(np.mean([n for _, n, _ in f]))}
 
 
-CSV_FIELDS = ["update", "env_steps", "time_s", "env_steps_per_s", "stage", "episodes", "reward", "success",
+CSV_FIELDS = ["update", "env_steps", "time_s", "env_steps_per_s", "env_time_s", "update_time_s", "stage", "episodes", "reward", "success",
               "collision", "timeout", "episode_length", "rolling_success", "pg_loss", "v_loss", "entropy",
               "approx_kl", "clipfrac", "explained_variance", "action_std_v", "action_std_w", "lr"]
 
@@ -266,13 +266,15 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress: bool = Tr
                 stats.on_step(reward, term, trunc, info, step=ppo.global_step)
                 envs.set_stage(curriculum.stage)
 
-            ppo.collect(envs, on_step=on_step)
+            timing = ppo.collect(envs, on_step=on_step)
+            t1 = time.perf_counter()
             losses = ppo.update(progress=ppo.global_step / total)
             dt = time.perf_counter() - t0
             elapsed = elapsed0 + time.perf_counter() - t_start
             std = net.actor_log_std.detach().exp().tolist()
             row = {"update": ppo.updates, "env_steps": ppo.global_step, "time_s": round(elapsed, 2),
-                   "env_steps_per_s": round(cfg.ppo.batch_size / dt, 1), "stage": curriculum.index,
+                   "env_steps_per_s": round(cfg.ppo.batch_size / dt, 1), "env_time_s": round(timing["env_time"], 3),
+                   "update_time_s": round(time.perf_counter() - t1, 3), "stage": curriculum.index,
                    **stats.summary(), "rolling_success": curriculum.success_rate(), **losses,
                    "action_std_v": std[0], "action_std_w": std[1]}
             with open(csv_path, "a", newline="") as f:

@@ -41,9 +41,9 @@ class WorldParams:
             raise ValueError(f"walls_min ({self.walls_min}) must be <= walls_max ({self.walls_max})")
 
 
-def random_world(p: WorldParams, rng: np.random.Generator, boxes: int = 0, walls: int | None = None,
+def random_world(p: WorldParams, rng: np.random.Generator, boxes: int = 0, walls_max: int | None = None,
                  name: str = "training") -> World:
-    """Draw one world. ``walls`` overrides the drawn number of interior walls."""
+    """Draw one world; ``walls_max`` (e.g. from the curriculum stage) caps the interior walls."""
     n = int(round(p.size / p.resolution))
     occ = np.zeros((n, n), dtype=bool)
 
@@ -60,7 +60,8 @@ def random_world(p: WorldParams, rng: np.random.Generator, boxes: int = 0, walls
         for box in ((0, 0, size, p.border), (0, size - p.border, size, size),
                     (0, 0, p.border, size), (size - p.border, 0, size, size)):
             mark(*box)
-    n_walls = int(rng.integers(p.walls_min, p.walls_max + 1)) if walls is None else int(walls)
+    hi = p.walls_max if walls_max is None else min(p.walls_max, int(walls_max))
+    n_walls = int(rng.integers(min(p.walls_min, hi), hi + 1))
     for _ in range(n_walls):
         length = rng.uniform(*p.wall_length)
         across = rng.uniform(1.5, size - 1.5)  # keep a robot-wide gap to parallel border walls

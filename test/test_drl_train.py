@@ -1,0 +1,96 @@
+"""Training: a short seeded run learns the easiest stage; checkpoints resume exactly; CLI errors."""
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+import yaml
+
+from arena_planners.drl.network import load_model
+from arena_planners.drl.train import load_config, train
+from arena_sim.errors import ConfigError
+
+# The easiest stage: an empty 5 m room, no obstacles, the goal 0.8-2 m away and given directly.
+# Small network and minibatches so it learns within a test's time; the paper's gamma 0.9.
+EASY = {
+    "train": {"seed": 1, "checkpoint_every": 1000, "plot_every": 1000, "network_fc_size": 64, "network_memory_size": 32},
+    "ppo": {"num_worlds": 16, "rollout_steps": 32, "minibatch_size": 128, "sequence_length": 16, "update_epochs": 4,
+            "learning_rate": 0.001, "total_steps": 25600},
+    "env": {"scan_size": 36, "subgoal": "goal", "timeout_s": 15.0, "goal_distance_min": 0.8, "goal_distance_max": 2.0},
+    "curriculum": {"stage_obstacles": [0], "stage_speeds": [0.0], "stage_boxes": [0], "stage_walls": [0], "window": 50},
+    "worlds": {"size": 5.0, "walls_max": 0},
+}
+TINY = {
+    "train": {"seed": 3, "checkpoint_every": 2, "plot_every": 1, "network_fc_size": 16, "network_memory_size": 8},
+    "ppo": {"num_worlds": 4, "rollout_steps": 16, "minibatch_size": 32, "sequence_length": 8, "update_epochs": 2,
+            "total_steps": 4 * 64},
+    "env": {"scan_size": 18, "timeout_s": 2.0},
+    "curriculum": {"stage_obstacles": [0, 2], "stage_speeds": [0.0, 0.2], "stage_boxes": [0, 1], "stage_walls": [0, 2],
+                   "window": 2, "up_threshold": 0.4, "down_threshold": 0.1},
+    "worlds": {"size": 6.0},
+}
+
+
+def _write(tmp_path: Path, sections: dict, name="cfg.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump({k: {"ros__parameters": v} for k, v in sections.items()}))
+    return path
+
+
+def _rows(out: Path):
+    with open(out / "progress.csv", newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_short_seeded_run_learns_the_easiest_stage(tmp_path):
+    cfg = load_config(_write(tmp_path, EASY))
+    last = train(cfg, tmp_path / "run", progress=False)
+    assert last["env_steps"] == 25600
+    # Success over the last 50 episodes (the curriculum's rolling window).
+    assert last["rolling_success"] >= 0.6, last
+    out = tmp_path / "run"
+    for name in ("config.yaml", "progress.csv", "learning_curve.png", "model.pt", "curriculum.log"):
+        assert (out / name).is_file(), name
+    net, meta = load_model(out / "model.pt")
+    assert meta["env_steps"] == 25600 and net.config.scan_size == 36
+
+
+def test_resume_continues_exactly_and_a_seed_reproduces(tmp_path):
+    cfg_path = _write(tmp_path, TINY)
+    full = tmp_path / "full"
+    train(load_config(cfg_path), full, progress=False)
+    # The same run, interrupted after its first checkpoint (2 updates), then resumed.
+    part = tmp_path / "part"
+    train(load_config(cfg_path, {"ppo": {"total_steps": 2 * 64}}), part, progress=False)
+    assert len(_rows(part)) == 2
+    train(load_config(part / "config.yaml", {"ppo": {"total_steps": 4 * 64}}), part, resume=True, progress=False)
+    timing = {"time_s", "env_steps_per_s", "env_time_s", "update_time_s"}
+    a = [{k: v for k, v in r.items() if k not in timing} for r in _rows(full)]
+    b = [{k: v for k, v in r.items() if k not in timing} for r in _rows(part)]
+    assert len(a) == 4 and a == b
+    sa = torch.load(full / "model.pt", weights_only=True)["state_dict"]
+    sb = torch.load(part / "model.pt", weights_only=True)["state_dict"]
+    assert all(torch.equal(sa[k], sb[k]) for k in sa)
+
+
+def test_config_errors_name_file_section_and_key(tmp_path):
+    with pytest.raises(ConfigError, match=r"unknown section 'optimizer'"):
+        load_config(_write(tmp_path, {"optimizer": {}}))
+    with pytest.raises(ConfigError, match=r"\[ppo\].*'gamma'"):
+        load_config(_write(tmp_path, {"ppo": {"gamma": 1.5}}))
+    with pytest.raises(ConfigError, match=r"minibatch_size"):
+        load_config(_write(tmp_path, {"ppo": {"num_worlds": 4, "rollout_steps": 16, "minibatch_size": 48}}))
+    with pytest.raises(ConfigError, match=r"\[env\].*'subgoal'"):
+        load_config(_write(tmp_path, {"env": {"subgoal": "path"}}))
+
+
+def test_cli_reports_errors_in_one_line(tmp_path):
+    def run(*args):
+        return subprocess.run([sys.executable, "-m", "arena_planners.drl.train", *args], capture_output=True, text=True,
+                              timeout=120)
+    r = run("--config", str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "o"))
+    assert r.returncode == 2 and r.stderr.strip().count("\n") == 0 and "not found" in r.stderr
+    r = run("--out", str(tmp_path / "none"), "--resume")
+    assert r.returncode == 2 and "no config of the run to resume" in r.stderr
