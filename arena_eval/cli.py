@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 
 EXIT_USAGE = 2  # bad input (ArenaError, bad arguments): one line on stderr
@@ -33,3 +34,11 @@ def interrupted(out_dir, finished: int) -> int:
 def progress(total: int, initial: int, desc: str):
     from tqdm import tqdm
     return tqdm(total=total, initial=initial, desc=desc, unit="ep", dynamic_ncols=True, file=sys.stderr)
+
+
+def stop_on_sigterm() -> None:
+    """Treat SIGTERM (kill, a batch system's stop) like Ctrl-C: finished episodes stay
+    written, worker processes are stopped, exit 130 with the --resume hint."""
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+    signal.signal(signal.SIGTERM, handler)

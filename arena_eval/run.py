@@ -94,4 +94,5 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
+    cli.stop_on_sigterm()
     sys.exit(main())

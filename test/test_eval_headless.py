@@ -106,3 +106,27 @@ def test_parallel_suite_equals_serial_suite_and_plots(tmp_path):
     assert names == ["metrics_empty.png", "speeds_empty.png", "trajectories_empty_o1_v0.1.png",
                      "trajectories_empty_o1_v0.2.png"]
     assert all(p.stat().st_size > 10_000 for p in pngs)
+
+
+def test_sigterm_stops_a_parallel_suite_and_its_workers(tmp_path):
+    f = tmp_path / "suite.yaml"
+    f.write_text("suite:\n  ros__parameters:\n    maps: [empty]\n    obstacles: [1]\n    speeds: [0.1]\n"
+                 "    planners: [dwa]\n    episodes: 30\n    seed: 5\n")
+    out = tmp_path / "out"
+    p = subprocess.Popen([sys.executable, "-m", "arena_eval.suite", "--suite", str(f), "--out", str(out), "--jobs", "2"],
+                         cwd=REPO_ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    csv_path = out / "episodes.csv"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and p.poll() is None:
+        if csv_path.is_file() and len(read_episodes(csv_path)) >= 1:
+            break
+        time.sleep(0.2)
+    children = open(f"/proc/{p.pid}/task/{p.pid}/children").read().split()
+    assert len(children) >= 2  # the workers
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 130 and "--resume" in err and "Traceback" not in err, err
+    time.sleep(0.5)
+    alive = [c for c in children if os.path.exists(f"/proc/{c}") and "spawn_main" in open(f"/proc/{c}/cmdline").read()]
+    assert alive == [], alive
+    assert 1 <= len(read_episodes(csv_path)) < 30
