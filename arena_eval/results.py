@@ -151,13 +151,16 @@ def read_summary(path: str | Path) -> list[dict]:
         if tuple(reader.fieldnames or ()) != SUMMARY_COLUMNS:
             raise ResultsError(f"{path}: header is not {','.join(SUMMARY_COLUMNS)}")
         out = []
-        for r in reader:
-            out.append({"planner": r["planner"], "map": r["map"], "obstacles": int(r["obstacles"]),
-                        "speed": float(r["speed"]), "episodes": int(r["episodes"]),
-                        "success_pct": float(r["success_pct"]),
-                        "time_s": float(r["time_s"]) if r["time_s"] else math.nan,
-                        "path_m": float(r["path_m"]) if r["path_m"] else math.nan,
-                        "collisions": int(r["collisions"]), "replans_mean": float(r["replans_mean"])})
+        for n, r in enumerate(reader, start=2):
+            try:
+                out.append({"planner": r["planner"], "map": r["map"], "obstacles": int(r["obstacles"]),
+                            "speed": float(r["speed"]), "episodes": int(r["episodes"]),
+                            "success_pct": float(r["success_pct"]),
+                            "time_s": float(r["time_s"]) if r["time_s"] else math.nan,
+                            "path_m": float(r["path_m"]) if r["path_m"] else math.nan,
+                            "collisions": int(r["collisions"]), "replans_mean": float(r["replans_mean"])})
+            except (TypeError, ValueError):
+                raise ResultsError(f"{path}: line {n} is not a valid summary row") from None
     return out
 
 
@@ -197,10 +200,10 @@ class ResultsWriter:
         self._done: set[tuple] = set()
         rows: list[dict] = []
         if self.episodes_csv.is_file() and self.episodes_csv.stat().st_size > 0:
-            if not resume:
-                raise ResultsError(f"{self.episodes_csv} exists: pass --resume to continue that run, "
-                                   f"or another --out")
-            rows = read_episodes(self.episodes_csv, repair=True)
+            rows = read_episodes(self.episodes_csv, repair=resume)
+            if rows and not resume:
+                raise ResultsError(f"{self.episodes_csv} holds {len(rows)} episodes: pass --resume to continue "
+                                   f"that run, or another --out")
         cells = {(c.planner, c.map, c.obstacles, float(c.speed), c.seed) for c in self.plan}
         for r in rows:
             key = row_key(r)

@@ -78,7 +78,7 @@ def test_resume_after_interruption_gives_identical_files(tmp_path):
     cut = tmp_path / "cut"
     run_all(cut, stop_after=6)
     assert not (cut / "summary.csv").exists()
-    with pytest.raises(ResultsError, match="--resume"):
+    with pytest.raises(ResultsError, match="holds 6 episodes: pass --resume"):
         ResultsWriter(cut, CELLS)  # never overwrites silently
     run_all(cut, resume=True)
     assert files(cut) == files(ref)
@@ -149,3 +149,11 @@ def test_compare_table_sets_two_runs_side_by_side(tmp_path):
     assert len(lines) == 2 + 2 + 1  # header, rule, the 2 common cells, overall
     # overall: 6 of 8 episodes succeeded; time weighted by successes; replans by episodes
     assert lines[-1] == "| **all** |  |  |  | 75.0 | 31.4 | 6 | 1.50 | 75.0 | 31.4 | 6 | 1.50 |"
+
+
+def test_a_header_only_file_needs_no_resume_and_a_bad_summary_is_one_line(tmp_path):
+    (tmp_path / "episodes.csv").write_text(",".join(EPISODE_COLUMNS) + "\n")
+    ResultsWriter(tmp_path, CELLS).close()  # a run that crashed before its first episode
+    (tmp_path / "summary.csv").write_text(",".join(SUMMARY_COLUMNS) + "\ndwa,office,5,fast,1,1,1,1,1,1\n")
+    with pytest.raises(ResultsError, match="line 2 is not a valid summary row"):
+        read_summary(tmp_path / "summary.csv")
