@@ -18,10 +18,11 @@ logs it and keeps running.
 """
 from __future__ import annotations
 
+import array
 import json
 import math
 from dataclasses import dataclass
-from typing import Any, Iterable, Mapping
+from typing import TYPE_CHECKING, Any, Iterable, Mapping
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -36,7 +37,9 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from arena_sim.errors import ArenaError
 from arena_sim.types import Observation
-from arena_sim.world import World
+
+if TYPE_CHECKING:  # World pulls in scipy (~1 s); only decode_map needs it at run time
+    from arena_sim.world import World
 
 MAP_FRAME = "map"
 BASE_FRAME = "base_link"
@@ -282,7 +285,8 @@ def encode_scan(obs: Observation, scan_time: float = 0.0) -> LaserScan:
     msg.scan_time = _f32(scan_time)
     msg.range_min = _f32(obs.range_min)
     msg.range_max = _f32(obs.range_max)
-    msg.ranges = np.ascontiguousarray(obs.scan, dtype=np.float32)
+    # array.array is taken as is; a numpy array would be range-checked element by element.
+    msg.ranges = array.array("f", np.ascontiguousarray(obs.scan, dtype=np.float32).tobytes())
     return msg
 
 
@@ -318,7 +322,7 @@ def encode_obstacles(obstacles: np.ndarray | None, stamp: int) -> PointCloud2:
     msg.is_bigendian = False
     msg.point_step = 20
     msg.row_step = 20 * msg.width
-    msg.data = data.tobytes()
+    msg.data = array.array("B", data.tobytes())
     msg.is_dense = True
     return msg
 
@@ -369,7 +373,7 @@ def obstacle_markers(obstacles: np.ndarray, stamp: int, height: float = 0.5) -> 
 
 
 # --- the map: /map ---------------------------------------------------------------------
-def encode_map(world: World, stamp: int = 0) -> OccupancyGrid:
+def encode_map(world: "World", stamp: int = 0) -> OccupancyGrid:
     """World -> OccupancyGrid: 100 = occupied (walls and unknown), 0 = free; row 0 = smallest y."""
     msg = OccupancyGrid()
     msg.header.stamp = stamp_to_time(stamp)
@@ -380,11 +384,11 @@ def encode_map(world: World, stamp: int = 0) -> OccupancyGrid:
     msg.info.width, msg.info.height = int(w), int(h)
     msg.info.origin.position.x, msg.info.origin.position.y = float(world.origin[0]), float(world.origin[1])
     msg.info.origin.orientation.w = 1.0
-    msg.data = np.where(world.occupied, 100, 0).astype(np.int8).ravel()
+    msg.data = array.array("b", np.where(world.occupied, 100, 0).astype(np.int8).tobytes())
     return msg
 
 
-def decode_map(msg: OccupancyGrid, name: str = "map") -> World:
+def decode_map(msg: OccupancyGrid, name: str = "map") -> "World":
     """OccupancyGrid -> World. Cells >= 50 or unknown (-1) are occupied.
 
     The resolution travels as float32; it is decoded to the shortest decimal that round-trips
@@ -402,6 +406,8 @@ def decode_map(msg: OccupancyGrid, name: str = "map") -> World:
     _finite("OccupancyGrid", "origin", o.position.x, o.position.y)
     if abs(quaternion_to_yaw(o.orientation)) > 1e-9:
         raise MessageError("OccupancyGrid: only an origin with yaw 0 is supported")
+    from arena_sim.world import World
+
     data = np.frombuffer(msg.data, dtype=np.int8).reshape(h, w)
     return World(occupied=(data >= 50) | (data < 0), resolution=res,
                  origin=(float(o.position.x), float(o.position.y)), name=name, source="/map")
@@ -581,6 +587,6 @@ def roundtrip_obstacles(obstacles: np.ndarray, stamp: int = 0) -> np.ndarray:
     return decode_obstacles(encode_obstacles(obstacles, stamp))[0]
 
 
-def roundtrip_world(world: World) -> World:
+def roundtrip_world(world: "World") -> "World":
     """The World as the global planner decodes it from /map."""
     return decode_map(encode_map(world), name=world.name)
