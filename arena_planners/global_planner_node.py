@@ -88,10 +88,22 @@ class GlobalPlannerNode(Node):
             self.get_logger().error(f"skipping malformed /map: {e}")
             return
         h, w = self.world.shape
+        self._warm_up()
         self.get_logger().info(f"map {w} x {h} cells at {self.world.resolution} m")
         for f in self._map_waiters:
             f.set_result(self.world)
         self._map_waiters.clear()
+
+    def _warm_up(self) -> None:
+        """Inflate the map and load the compiled search once now, so the first GetPlan of a
+        lockstep run does not wait for it (the inflated grid is cached per world)."""
+        free = np.argwhere(~self.planner.blocked_grid(self.world).astype(bool))
+        if len(free):
+            xy = self.world.cell_to_world(free[len(free) // 2][::-1])
+            try:
+                self.planner.plan(self.world, xy, xy)
+            except PlanningError:
+                pass
 
     def _on_scan(self, msg) -> None:
         try:

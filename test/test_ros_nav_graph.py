@@ -1,0 +1,99 @@
+"""The whole navigation graph in lockstep over DDS, and its equivalence with headless mode.
+
+One lockstep run of ``python -m arena_sim.bringup`` (simulator, A*, waypoint, DWA and
+evaluator as separate processes, in a fresh domain, logs in a temporary folder, with a wall
+timeout) on the shipped empty map: a short scenario with two slow obstacles crossing the
+robot's way. The end-to-end test asks for a success in DIR/episodes.csv; the equivalence
+test runs the same episodes headless (``python -m arena_eval.run``, same seed) and asserts
+that every column of every row is equal.
+"""
+from __future__ import annotations
+
+import csv
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("rclpy")
+
+from ros_nav_harness import fresh_domain_id  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+EPISODES = 3
+SEED = 5
+WALL_TIMEOUT_S = 150
+# Start and goal 6 m apart in the open; two slow obstacles cross between them (their
+# routes are shifted per episode, so the episodes differ).
+SCENARIO = """\
+name: e2e_empty_crossing
+start: [9.0, 12.5, 0.0]
+goal: [15.0, 12.5]
+obstacles:
+- count: 1
+  radius: [0.2, 0.3]
+  speed: 0.15
+  motion: waypoints
+  waypoints: [[11.0, 10.0], [11.0, 15.0]]
+  mode: yoyo
+  jitter: 1.0
+- count: 1
+  radius: [0.2, 0.3]
+  speed: 0.15
+  motion: waypoints
+  waypoints: [[13.0, 15.0], [13.0, 10.0]]
+  mode: yoyo
+  jitter: 1.0
+"""
+
+
+def read_rows(path: Path) -> list[dict]:
+    with open(path, newline="", encoding="utf-8") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def lockstep_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("graph")
+    scenario = tmp / "scenario.yaml"
+    scenario.write_text(SCENARIO)
+    out = tmp / "ros"
+    env = dict(os.environ, ROS_LOG_DIR=str(tmp / "ros_log"), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    cmd = [sys.executable, "-m", "arena_sim.bringup", "--map", "empty", "--scenario", str(scenario),
+           "--planner", "dwa", "--episodes", str(EPISODES), "--seed", str(SEED), "--out", str(out),
+           "--domain-id", str(fresh_domain_id())]
+    try:
+        proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=WALL_TIMEOUT_S)
+    except subprocess.TimeoutExpired as e:  # the launcher's children lead their own sessions
+        pytest.fail(f"bringup did not finish within {WALL_TIMEOUT_S} s:\n{(e.stdout or b'')[-3000:]!r}")
+    return proc, out, scenario
+
+
+def test_lockstep_graph_reaches_the_goal(lockstep_run):
+    proc, out, _ = lockstep_run
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
+    rows = read_rows(out / "episodes.csv")
+    assert [r["episode"] for r in rows] == [str(k) for k in range(EPISODES)]
+    assert any(r["success"] == "1" and r["reason"] == "goal" for r in rows), rows
+    assert (out / "summary.csv").is_file()
+    assert len(list((out / "trajectories").glob("*.json"))) == EPISODES
+    # Every step was answered in lockstep: no stalled episode.
+    assert all(r["reason"] != "stalled" for r in rows)
+
+
+def test_lockstep_and_headless_give_identical_rows(lockstep_run, tmp_path):
+    proc, out, scenario = lockstep_run
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
+    headless = tmp_path / "headless"
+    run = subprocess.run([sys.executable, "-m", "arena_eval.run", "--map", "empty", "--scenario", str(scenario),
+                          "--planner", "dwa", "--episodes", str(EPISODES), "--seed", str(SEED),
+                          "--out", str(headless)], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr[-2000:]
+    ros_rows, headless_rows = read_rows(out / "episodes.csv"), read_rows(headless / "episodes.csv")
+    assert len(ros_rows) == EPISODES
+    for ros_row, headless_row in zip(ros_rows, headless_rows):
+        assert ros_row == headless_row  # every column: reason, time, path, collisions, replans, ...
+    # The episodes differ from each other, so the comparison is not of one episode thrice.
+    assert len({(r["time_s"], r["path_m"]) for r in ros_rows}) > 1 or any(r["replans"] != "0" for r in ros_rows)
