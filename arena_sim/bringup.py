@@ -214,6 +214,7 @@ class Launcher:
         proc = subprocess.Popen(node_command(spec), env=self.env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, start_new_session=True, text=True, errors="replace",
                                 bufsize=1)
+        self.say(f"[bringup] started {spec.name} (pid {proc.pid})")
         child = Child(spec, proc, log_path)
         child.pump = threading.Thread(target=self._pump, args=(child, log), daemon=True)
         child.pump.start()

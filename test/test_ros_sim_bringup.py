@@ -1,0 +1,167 @@
+"""python -m arena_sim.bringup: bad options, a suite with --planner none and a test command node,
+Ctrl-C, and a dead node named."""
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from arena_sim import bringup
+from ros_sim_harness import Harness, Peer, fresh_domain_id, short_scenario, wait_for
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--map", "nosuchmap"], "nosuchmap"),
+    (["--planner", "nosuch"], "--planner 'nosuch' is not a registered local planner"),
+    (["--episodes", "0"], "--episodes = 0 must be >= 1"),
+    (["--seed", "-3"], "--seed = -3 must be >= 0"),
+    (["--speed", "-1"], "--speed = -1.0 must be in"),
+    (["--domain-id", "500"], "--domain-id = 500 must be in"),
+    (["--real-time-factor", "0"], "--real-time-factor = 0.0 must be in"),
+    (["--resume"], "--resume needs --out"),
+    (["--scenario", "/nonexistent/scenario.yaml"], "scenario.yaml"),
+])
+def test_bad_options_are_one_line_errors(capsys, tmp_path, args, match):
+    rc = bringup.main(args + ["--out", str(tmp_path / "out")] if "--resume" not in args else args)
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err.startswith("error:") and match in err and err.count("\n") == 1 and "Traceback" not in err
+    assert not (tmp_path / "out").exists()  # nothing was started
+
+
+def test_unknown_option_and_existing_results(capsys, tmp_path):
+    with pytest.raises(SystemExit) as e:
+        bringup.main(["--bogus"])
+    assert e.value.code == 2
+    assert capsys.readouterr().err.count("\n") == 1
+    out = tmp_path / "old"
+    out.mkdir()
+    from arena_eval.results import EPISODE_COLUMNS
+    row = ["dwa", "empty", "0", "0.0", "1", "0"] + ["0"] * (len(EPISODE_COLUMNS) - 6)
+    (out / "episodes.csv").write_text(",".join(EPISODE_COLUMNS) + "\n" + ",".join(row) + "\n")
+    rc = bringup.main(["--map", "empty", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "already holds results" in err and "--resume" in err
+
+
+def test_parameter_values_stay_typed():
+    assert bringup._ros_value("123") == '"123"'
+    assert bringup._ros_value(["/a/reset", "/b/reset"]) == '["/a/reset", "/b/reset"]'
+    assert bringup._ros_value(True) == "true" and bringup._ros_value(0.2) == "0.2" and bringup._ros_value(-1) == "-1"
+
+
+class Bringup:
+    """``python -m arena_sim.bringup`` as a child process, its output collected line by line."""
+
+    def __init__(self, tmp_path: Path, *args: str):
+        self.domain_id = fresh_domain_id()
+        self.out = tmp_path / "run"
+        env = dict(os.environ, ROS_LOG_DIR=str(tmp_path / "ros_log"))
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "arena_sim.bringup", "--domain-id", str(self.domain_id), "--out", str(self.out),
+             *args], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.lines: list[str] = []
+        self._err: list[str] = []
+        # One reader per pipe (communicate() would race these readers for the same data).
+        self._readers = [threading.Thread(target=self._read, args=(pipe, sink), daemon=True)
+                         for pipe, sink in ((self.proc.stdout, self.lines), (self.proc.stderr, self._err))]
+        for t in self._readers:
+            t.start()
+
+    @staticmethod
+    def _read(pipe, sink):
+        for line in pipe:
+            sink.append(line)
+
+    @property
+    def err(self) -> str:
+        return "".join(self._err)
+
+    def pids(self) -> dict[str, int]:
+        found = (re.match(r"\[bringup\] started (\S+) \(pid (\d+)\)", ln) for ln in list(self.lines))
+        return {m.group(1): int(m.group(2)) for m in found if m}
+
+    def has(self, text: str) -> bool:
+        return any(text in ln for ln in list(self.lines))
+
+    def wait(self, timeout: float) -> int:
+        try:
+            self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.send_signal(signal.SIGINT)
+            self.proc.wait(timeout=30)
+            raise AssertionError(f"bringup did not finish in {timeout} s:\n{''.join(self.lines[-30:])}")
+        for t in self._readers:
+            t.join(timeout=5)
+        return self.proc.returncode
+
+
+def gone(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    # A zombie of a dead child is not running either.
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split()[2] == "Z"
+    except OSError:
+        return True
+
+
+def test_planner_none_runs_a_suite_driven_by_a_user_node(tmp_path, monkeypatch):
+    monkeypatch.setenv("ROS_LOG_DIR", str(tmp_path / "ros_log"))
+    run = Bringup(tmp_path, "--map", "empty", "--scenario", str(short_scenario(tmp_path)), "--planner", "none",
+                  "--episodes", "2")
+    h = Harness(run.domain_id)
+    try:
+        # The user's node: answer every /odom with a TwistStamped carrying the /odom's stamp.
+        h.add(Peer(h.context, name="my_driver", listen=("/odom",), command=(0.3, 0.0)))
+        rc = run.wait(timeout=240)
+    finally:
+        h.close()
+    text = "".join(run.lines)
+    assert rc == 0, text[-3000:] + run.err
+    assert f"results: {run.out}/" in text and f"logs:    {run.out / 'logs'}/" in text
+    assert "suite finished" in text
+    pids = run.pids()
+    assert set(pids) == {"simulator", "global_planner", "waypoint_generator", "evaluator"}  # no local_planner
+    assert all(gone(p) for p in pids.values())
+    from arena_eval.results import read_episodes
+    rows = read_episodes(run.out / "episodes.csv")
+    assert [r["episode"] for r in rows] == ["0", "1"] and all(r["reason"] == "goal" for r in rows)
+    assert (run.out / "summary.csv").is_file()
+    logs = run.out / "logs"
+    assert (logs / "simulator.log").read_text().count("episode") >= 2
+    # rclpy's own log files go to the run folder too (ROS_LOG_DIR).
+    assert [p for p in logs.rglob("*") if p.is_file() and p.name not in
+            {f"{n}.log" for n in pids}], "no rclpy log file under OUT/logs"
+
+
+def test_ctrl_c_stops_every_node(tmp_path):
+    run = Bringup(tmp_path, "--map", "empty", "--scenario", str(short_scenario(tmp_path)), "--planner", "none")
+    wait_for(lambda: run.has("[simulator]") and len(run.pids()) == 4, 120, "the nodes to start")
+    t0 = time.monotonic()
+    run.proc.send_signal(signal.SIGINT)
+    rc = run.wait(timeout=60)
+    assert rc == 130, run.err
+    assert time.monotonic() - t0 < 30
+    assert "interrupted" in run.err
+    assert all(gone(p) for p in run.pids().values())
+
+
+def test_a_dead_node_is_named_and_the_rest_stopped(tmp_path):
+    run = Bringup(tmp_path, "--map", "empty", "--scenario", str(short_scenario(tmp_path)), "--planner", "none")
+    wait_for(lambda: len(run.pids()) == 4, 120, "the nodes to start")
+    os.kill(run.pids()["waypoint_generator"], signal.SIGKILL)
+    rc = run.wait(timeout=60)
+    assert rc == 1
+    assert "node 'waypoint_generator' exited with code -9" in run.err
+    assert all(gone(p) for p in run.pids().values())
