@@ -106,8 +106,9 @@ class GlobalPlannerNode(Node):
                 pass
 
     def _on_scan(self, msg) -> None:
+        # Only the stamp now: a scan is decoded (and checked) when a plan uses it.
         try:
-            stamp = codec.decode_scan(msg).stamp
+            stamp = codec.time_to_stamp(msg.header.stamp)
         except codec.MessageError as e:
             self.get_logger().error(f"skipping malformed /scan: {e}")
             return
@@ -171,7 +172,11 @@ class GlobalPlannerNode(Node):
         scan_msg = await self._scan_at(stamp)
         points = None
         if scan_msg is not None:
-            points = self._scan_points(scan_msg, start)
+            try:
+                points = self._scan_points(scan_msg, start)
+            except codec.MessageError as e:
+                self.get_logger().error(f"GetPlan at {stamp} ns: malformed /scan ({e}), planning on the map alone")
+                self.scanless += 1
         else:
             self.scanless += 1
             self.get_logger().warn(f"GetPlan at {stamp} ns: no scan with that stamp, planning on the map alone")

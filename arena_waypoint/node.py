@@ -109,7 +109,8 @@ class WaypointNode(Node):
         self._cli = self.create_client(GetPlan, GET_PLAN)
         self.create_service(Trigger, "~/reset", self._on_reset)
         # Wall clock: with sim time stopped in lockstep, a sim-time timer would never fire.
-        self._retry_timer = self.create_timer(0.05, self._on_retry_timer, clock=self._wall)
+        # It runs only while a GetPlan is outstanding (a timer wakes the executor every period).
+        self._retry_timer = self.create_timer(0.05, self._on_retry_timer, clock=self._wall, autostart=False)
 
     # --- inputs ---------------------------------------------------------------------------
     def _on_odom(self, msg) -> None:
@@ -194,6 +195,7 @@ class WaypointNode(Node):
     def _on_retry_timer(self) -> None:
         req = self._inflight
         if req is None:
+            self._retry_timer.cancel()
             return
         now = self._wall.now().nanoseconds
         if req.future is None:
@@ -215,6 +217,7 @@ class WaypointNode(Node):
         reason = self.wg.needs_plan(pose, stamp)
         if reason:
             self._inflight = _PlanRequest(stamp, pose, reason, self._epoch)
+            self._retry_timer.reset()
             if self._cli.service_is_ready():
                 self._send(self._inflight)
             else:
@@ -233,6 +236,7 @@ class WaypointNode(Node):
         if req is not self._inflight or req.future is not fut or req.epoch != self._epoch:
             return  # answered for a request that a reset, a new goal or a retry replaced
         self._inflight = None
+        self._retry_timer.cancel()
         path = np.zeros((0, 2))
         try:
             path = codec.decode_path(fut.result().plan)[0]
