@@ -17,8 +17,9 @@ constant-velocity arcs over ``sim_time``; each arc is scored on
 and the cheapest admissible arc's (v, w) is the command. An arc is admissible when the robot
 can brake to a stop before it comes within ``safety_margin`` of a scan hit (Fox et al.'s
 admissible velocities, with the exact arc length to first contact). Inside
-the margin already (an infeasible start) the robot may only move in ways that do not bring it
-closer, and turns on the spot towards open space when it must. Everything is computed in the
+the margin already (an infeasible start) the robot may come at most ESCAPE_SLACK closer to
+the hits there, and when no arc moving forward is admissible it turns on the spot towards
+open space. The clearance cost fades within reach of the subgoal. Everything is computed in the
 robot frame (x forward), vectorised over samples; the planner sees only the scan, never the map.
 """
 from __future__ import annotations
