@@ -79,9 +79,9 @@ def test_bad_model_parameters_are_config_errors(tmp_path, model_file):
         make_planner("drl", overrides={"model_path": str(model_file), "num_threads": 0})
 
 
-@pytest.mark.skipif(not DEFAULT_MODEL.is_file(), reason="no shipped model yet")
 def test_the_shipped_model_loads_by_default():
-    planner = make_planner("drl")
-    assert planner.model_path == DEFAULT_MODEL
+    planner = make_planner("drl")  # params/drl.yaml: model_path empty
+    assert planner.model_path == DEFAULT_MODEL and DEFAULT_MODEL.stat().st_size < 2_000_000
+    assert planner.net.config.scan_size == 344
     v, w = planner.compute(_observations(1)[0])
     assert math.isfinite(v) and math.isfinite(w)
