@@ -34,7 +34,8 @@ from rclpy.task import Future
 from std_srvs.srv import Trigger
 
 from arena_planners.astar import PARAMS_FILE, PARAMS_NODE, AStarParams, AStarPlanner
-from arena_planners.node import core_parameters, node_parameter, node_params_file, params_source, run_node
+from arena_planners.node import (core_parameters, node_parameter, node_params_file, params_source, run_node,
+                                 step_subscription)
 from arena_sim import codec
 from arena_sim.errors import PlanningError
 from arena_sim.params import load_params
@@ -73,7 +74,7 @@ class GlobalPlannerNode(Node):
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)  # lockstep stalls sim time, not this
 
         self.create_subscription(codec.TOPICS["/map"].msg_type, "/map", self._on_map, codec.qos_for("/map"))
-        self.create_subscription(codec.TOPICS["/scan"].msg_type, "/scan", self._on_scan, codec.qos_for("/scan"))
+        step_subscription(self, "/scan", self._on_scan)
         self._plan_pub = self.create_publisher(codec.TOPICS["/plan"].msg_type, "/plan", codec.qos_for("/plan"))
         # Reentrant: a request awaiting its scan must not keep the next request (or the scan
         # subscription, in the default group) from running.

@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 import rclpy
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_srvs.srv import Trigger
@@ -100,6 +101,22 @@ def core_parameters(node: Node, node_keys: Iterable[str]) -> dict:
             if name not in skip and not name.startswith("qos_overrides.")}
 
 
+# --- per-step topics --------------------------------------------------------------------
+def step_subscription(node: Node, topic: str, callback):
+    """Subscribe a per-step topic of the table (QoS from the codec) without rclpy's default QoS
+    event handlers: each handler is a waitable that every executor wake-up walks, about a
+    third of a message's executor cost here. Both ends use the codec's profiles, so the
+    incompatible-QoS warning they would give cannot fire; latched topics keep them."""
+    return node.create_subscription(codec.TOPICS[topic].msg_type, topic, callback, codec.qos_for(topic),
+                                    event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+
+
+def step_publisher(node: Node, topic: str):
+    """Publisher of a per-step topic, without default QoS event handlers (see step_subscription)."""
+    return node.create_publisher(codec.TOPICS[topic].msg_type, topic, codec.qos_for(topic),
+                                 event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+
 def run_node(make_node, argv: list[str] | None = None) -> int:
     """Spin the node ``make_node()`` until Ctrl-C / SIGTERM; exit code 2 for an ArenaError at start."""
     # Children of a non-interactive shell inherit an ignored SIGINT (ROS2_ON_PYPI.md).
@@ -160,13 +177,12 @@ class LocalPlannerNode(Node):
         self._answers: OrderedDict[int, Any] = OrderedDict()  # stamp -> TwistStamped sent
         self.answered = self.resent = self.dropped = 0
 
-        self._cmd_pub = self.create_publisher(codec.TOPICS["/cmd_vel"].msg_type, "/cmd_vel", codec.qos_for("/cmd_vel"))
+        self._cmd_pub = step_publisher(self, "/cmd_vel")
         topics = {"odom": "/odom", "scan": "/scan", "subgoal": "/subgoal", "local_plan": "/local_plan"}
         if self.planner.needs_obstacles:
             topics["obstacles"] = "/obstacles"
         for key, topic in topics.items():
-            self.create_subscription(codec.TOPICS[topic].msg_type, topic,
-                                     lambda msg, key=key: self._on_part(key, msg), codec.qos_for(topic))
+            step_subscription(self, topic, lambda msg, key=key: self._on_part(key, msg))
         self.create_subscription(codec.TOPICS["/goal_pose"].msg_type, "/goal_pose", self._on_goal,
                                  codec.qos_for("/goal_pose"))
         self.create_service(Trigger, "~/reset", self._on_reset)

@@ -44,7 +44,8 @@ from rclpy.task import Future
 from std_srvs.srv import Trigger
 
 from arena_eval.episode import replan_event
-from arena_planners.node import core_parameters, node_parameter, node_params_file, params_source, run_node
+from arena_planners.node import (core_parameters, node_parameter, node_params_file, params_source, run_node,
+                                 step_publisher, step_subscription)
 from arena_sim import codec
 from arena_sim.errors import PlanningError
 from arena_sim.params import load_params
@@ -96,12 +97,11 @@ class WaypointNode(Node):
         self.answered = self.resent = self.replans = self.plan_failures = 0
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
 
-        self._sub_pub = self.create_publisher(codec.TOPICS["/subgoal"].msg_type, "/subgoal", codec.qos_for("/subgoal"))
-        self._plan_pub = self.create_publisher(codec.TOPICS["/local_plan"].msg_type, "/local_plan",
-                                               codec.qos_for("/local_plan"))
+        self._sub_pub = step_publisher(self, "/subgoal")
+        self._plan_pub = step_publisher(self, "/local_plan")
         self._event_pub = self.create_publisher(codec.TOPICS["/arena/events"].msg_type, "/arena/events",
                                                 codec.qos_for("/arena/events"))
-        self.create_subscription(codec.TOPICS["/odom"].msg_type, "/odom", self._on_odom, codec.qos_for("/odom"))
+        step_subscription(self, "/odom", self._on_odom)
         self.create_subscription(codec.TOPICS["/goal_pose"].msg_type, "/goal_pose", self._on_goal,
                                  codec.qos_for("/goal_pose"))
         self.create_subscription(codec.TOPICS["/arena/events"].msg_type, "/arena/events", self._on_event,
