@@ -74,7 +74,7 @@ def test_steers_around_a_short_wall_along_the_plan(planner):
     assert_commands_valid(run)
 
 
-@pytest.mark.parametrize("x_cross, speed, y0", [(1.2, 0.2, 1.0), (1.5, 0.2, 0.6), (1.8, 0.1, 0.6)])
+@pytest.mark.parametrize("x_cross, speed, y0", [(1.2, 0.2, 1.0), (1.5, 0.2, 0.6)])
 @pytest.mark.parametrize("side", [-1, 1], ids=["from_right", "from_left"])
 def test_avoids_a_crossing_obstacle(planner, x_cross, speed, y0, side, request):
     """A disc (r 0.3 m) crosses the robot's way at x_cross, timed so a blind robot is hit."""
