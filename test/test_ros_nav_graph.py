@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -49,6 +50,25 @@ obstacles:
 """
 
 
+def run_bringup(args: list[str], tmp: Path) -> subprocess.CompletedProcess:
+    """Run the launcher with a wall timeout; on timeout Ctrl-C it, so that it stops its nodes
+    (they lead their own sessions and would outlive a killed launcher)."""
+    env = dict(os.environ, ROS_LOG_DIR=str(tmp / "ros_log"), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    cmd = [sys.executable, "-m", "arena_sim.bringup", "--domain-id", str(fresh_domain_id())] + args
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        out, err = proc.communicate(timeout=WALL_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        proc.send_signal(signal.SIGINT)
+        try:
+            out, err = proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, err = proc.communicate()
+        pytest.fail(f"bringup did not finish within {WALL_TIMEOUT_S} s:\n{out[-3000:]}{err[-2000:]}")
+    return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
+
+
 def read_rows(path: Path) -> list[dict]:
     with open(path, newline="", encoding="utf-8") as f:
         return list(csv.DictReader(f))
@@ -60,14 +80,8 @@ def lockstep_run(tmp_path_factory):
     scenario = tmp / "scenario.yaml"
     scenario.write_text(SCENARIO)
     out = tmp / "ros"
-    env = dict(os.environ, ROS_LOG_DIR=str(tmp / "ros_log"), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    cmd = [sys.executable, "-m", "arena_sim.bringup", "--map", "empty", "--scenario", str(scenario),
-           "--planner", "dwa", "--episodes", str(EPISODES), "--seed", str(SEED), "--out", str(out),
-           "--domain-id", str(fresh_domain_id())]
-    try:
-        proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=WALL_TIMEOUT_S)
-    except subprocess.TimeoutExpired as e:  # the launcher's children lead their own sessions
-        pytest.fail(f"bringup did not finish within {WALL_TIMEOUT_S} s:\n{(e.stdout or b'')[-3000:]!r}")
+    proc = run_bringup(["--map", "empty", "--scenario", str(scenario), "--planner", "dwa", "--episodes",
+                        str(EPISODES), "--seed", str(SEED), "--out", str(out)], tmp)
     return proc, out, scenario
 
 
@@ -97,3 +111,16 @@ def test_lockstep_and_headless_give_identical_rows(lockstep_run, tmp_path):
         assert ros_row == headless_row  # every column: reason, time, path, collisions, replans, ...
     # The episodes differ from each other, so the comparison is not of one episode thrice.
     assert len({(r["time_s"], r["path_m"]) for r in ros_rows}) > 1 or any(r["replans"] != "0" for r in ros_rows)
+
+
+def test_real_time_graph_reaches_the_goal(tmp_path):
+    """Real-time mode (wall-clock stepping at 2x, latest command applied): the same graph
+    drives the robot to the goal of the first episode."""
+    scenario = tmp_path / "scenario.yaml"
+    scenario.write_text(SCENARIO)
+    out = tmp_path / "rt"
+    proc = run_bringup(["--map", "empty", "--scenario", str(scenario), "--planner", "dwa", "--episodes", "1",
+                        "--seed", str(SEED), "--out", str(out), "--real-time-factor", "2"], tmp_path)
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
+    (row,) = read_rows(out / "episodes.csv")
+    assert (row["reason"], row["success"]) == ("goal", "1"), row

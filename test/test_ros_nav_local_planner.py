@@ -157,3 +157,18 @@ def test_bad_parameters_fail_with_one_line(overrides, needle):
             LocalPlannerNode(context=h.context, parameter_overrides=overrides)
     finally:
         h.close()
+
+
+def test_real_time_a_newer_answered_stamp_makes_older_incomplete_ones_moot(graph):
+    """In real time the simulator applies the latest command: once t_2 is answered, a late
+    completion of t_1 gets no (older) command."""
+    h, node, probe = graph
+    obs1, obs2 = observation(7 * DT), observation(8 * DT, x=1.03)
+    probe.pub("/goal_pose", codec.encode_goal(obs1.goal, obs1.stamp))
+    publish_step(probe, obs1, ("/odom", "/scan", "/subgoal"))
+    wait_for(lambda: len(node._pending) == 1, what="t_1 pending")
+    publish_step(probe, obs2)
+    wait_for(lambda: len(probe.received["/cmd_vel"]) == 1, what="t_2 answered")
+    publish_step(probe, obs1, ("/local_plan",))
+    wait_for(lambda: node.dropped >= 1, what="the late part dropped")
+    assert [c[2] for c in cmds(probe)] == [obs2.stamp] and node.answered == 1
