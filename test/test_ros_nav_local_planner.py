@@ -9,10 +9,11 @@ pytest.importorskip("rclpy")
 from rclpy.parameter import Parameter  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
-from arena_planners.base import make_planner  # noqa: E402
+from arena_planners.base import available, make_planner  # noqa: E402
 from arena_planners.node import LocalPlannerNode  # noqa: E402
 from arena_sim import codec  # noqa: E402
 from arena_sim.errors import ConfigError  # noqa: E402
+from arena_sim.params import PARAMS_DIR  # noqa: E402
 from arena_sim.types import Observation  # noqa: E402
 from ros_nav_harness import Probe, RosHarness, wait_for  # noqa: E402
 
@@ -172,3 +173,21 @@ def test_real_time_a_newer_answered_stamp_makes_older_incomplete_ones_moot(graph
     publish_step(probe, obs1, ("/local_plan",))
     wait_for(lambda: node.dropped >= 1, what="the late part dropped")
     assert [c[2] for c in cmds(probe)] == [obs2.stamp] and node.answered == 1
+
+
+SHIPPED = sorted(p.stem for p in PARAMS_DIR.glob("*.yaml") if p.stem in available())
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_hosts_each_shipped_planner_with_the_parameters_headless_mode_reads(name):
+    """``--params-file params/<name>.yaml`` (as the launcher starts it): the hosted planner and
+    its validated parameters equal ``make_planner(name)``'s, so both modes run the same planner."""
+    h = RosHarness()
+    try:
+        node = LocalPlannerNode(context=h.context,
+                                cli_args=["--ros-args", "--params-file", str(PARAMS_DIR / f"{name}.yaml")])
+        ref = make_planner(name)
+        assert type(node.planner) is type(ref) and node.planner.params == ref.params
+        node.destroy_node()
+    finally:
+        h.close()
