@@ -313,6 +313,8 @@ def _run(args, launcher: Launcher) -> int:
     launcher.env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_LOG_DIR=str(log_dir), PYTHONUNBUFFERED="1",
                         RCUTILS_COLORIZED_OUTPUT="0",
                         ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET" if args.network else "LOCALHOST")
+    # Synchronous Fast DDS publication: each hop of a lockstep step costs less CPU and latency.
+    launcher.env.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
     launcher.log_dir = log_dir
     specs = plan_nodes(args, n_obstacles, speed)
     mode = "lockstep" if args.real_time_factor is None else f"real time x{args.real_time_factor:g}"

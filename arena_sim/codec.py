@@ -238,17 +238,22 @@ def decode_command(msg: TwistStamped) -> tuple[float, float, int]:
 
 
 # --- robot state: /odom and /scan ------------------------------------------------------
-def encode_odom(obs: Observation) -> Odometry:
-    """Ground-truth pose in ``map`` and body velocity (v, w) in ``base_link``."""
-    msg = Odometry()
+def encode_odom(obs: Observation, out: Odometry | None = None) -> Odometry:
+    """Ground-truth pose in ``map`` and body velocity (v, w) in ``base_link``.
+
+    ``out``: a message from an earlier call to fill again (the simulator's hot loop; building
+    an Odometry costs more than filling one).
+    """
+    msg = out if out is not None else Odometry()
     msg.header.stamp = stamp_to_time(obs.stamp)
     msg.header.frame_id = MAP_FRAME
     msg.child_frame_id = BASE_FRAME
-    x, y, th = (float(a) for a in obs.pose)
-    msg.pose.pose.position.x, msg.pose.pose.position.y = x, y
-    msg.pose.pose.orientation = yaw_to_quaternion(th)
-    msg.twist.twist.linear.x = float(obs.velocity[0])
-    msg.twist.twist.angular.z = float(obs.velocity[1])
+    x, y, th = obs.pose.tolist()
+    p = msg.pose.pose
+    p.position.x, p.position.y = x, y
+    p.orientation.z, p.orientation.w = math.sin(0.5 * th), math.cos(0.5 * th)  # yaw_to_quaternion
+    v, w = obs.velocity.tolist()
+    msg.twist.twist.linear.x, msg.twist.twist.angular.z = v, w
     return msg
 
 
@@ -273,9 +278,12 @@ class Scan:
     range_max: float
 
 
-def encode_scan(obs: Observation, scan_time: float = 0.0) -> LaserScan:
-    """The observation's ranges (float32, ``+inf`` = no return) -> LaserScan in ``base_scan``."""
-    msg = LaserScan()
+def encode_scan(obs: Observation, scan_time: float = 0.0, out: LaserScan | None = None) -> LaserScan:
+    """The observation's ranges (float32, ``+inf`` = no return) -> LaserScan in ``base_scan``.
+
+    ``out``: a message from an earlier call to fill again.
+    """
+    msg = out if out is not None else LaserScan()
     msg.header.stamp = stamp_to_time(obs.stamp)
     msg.header.frame_id = SCAN_FRAME
     n = int(obs.scan.size)

@@ -33,6 +33,7 @@ Exit codes: 0 suite done, 1 stalled or a reset refused, 2 bad parameters (one li
 """
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import time
@@ -42,6 +43,7 @@ import rclpy
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 from std_srvs.srv import Trigger
 
@@ -54,6 +56,7 @@ NODE_NAME = "simulator"
 NODE_PARAMS_FILE = PARAMS_DIR / "simulator_node.yaml"
 CORE_PARAMS_FILE = PARAMS_DIR / "simulator.yaml"
 ROS_PARAMS = ("use_sim_time", "start_type_description_service")
+PUBLICATION_MODE_ENV = "RMW_FASTRTPS_PUBLICATION_MODE"
 TICK_S = 0.05  # wall-clock period of the waiting / re-send / stall checks
 # Topics the simulator publishes every step (markers only while subscribed).
 STEP_TOPICS = ("/odom", "/scan", "/clock", "/obstacles")
@@ -152,8 +155,10 @@ class SimulatorNode(Node):
                                 "/goal_pose", "/arena/events")}
         self._step_pubs = [self._pubs[t] for t in STEP_TOPICS]
         dt = self.robot.control_dt
-        self._encoders = [codec.encode_odom, lambda o: codec.encode_scan(o, dt), lambda o: codec.encode_clock(o.stamp),
-                          lambda o: codec.encode_obstacles(o.obstacles, o.stamp)]
+        # Odometry and LaserScan are refilled in place each step (publishing copies them out).
+        odom_msg, scan_msg = codec.TOPICS["/odom"].msg_type(), codec.TOPICS["/scan"].msg_type()
+        self._encoders = [lambda o: codec.encode_odom(o, odom_msg), lambda o: codec.encode_scan(o, dt, scan_msg),
+                          lambda o: codec.encode_clock(o.stamp), lambda o: codec.encode_obstacles(o.obstacles, o.stamp)]
         self._cmd_sub = self.create_subscription(codec.TOPICS["/cmd_vel"].msg_type, "/cmd_vel", self._on_cmd,
                                                  codec.qos_for("/cmd_vel"))
         self._reset_clients = {name: self.create_client(Trigger, name) for name in cfg.reset_services}
@@ -391,28 +396,34 @@ def make_executor(kind: str, context=None):
 
 
 def main(argv: list[str] | None = None) -> int:
-    # Children of a non-interactive shell inherit an ignored SIGINT (ROS2_ON_PYPI.md).
-    signal.signal(signal.SIGINT, signal.default_int_handler)
     argv = list(sys.argv if argv is None else argv)
-    rclpy.init(args=argv)
+    # Our own SIGINT/SIGTERM handlers (not rclpy's): a signal only sets a flag, so no
+    # KeyboardInterrupt lands inside a callback; the loop below ends within one spin.
+    stop: list[int] = []
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, lambda signum, _frame: stop.append(signum))
+    # Fast DDS sends in the publishing thread instead of waking a sender thread: in lockstep
+    # this nearly halves the CPU per step (bench/lockstep.py). Read when rclpy initialises.
+    os.environ.setdefault(PUBLICATION_MODE_ENV, "SYNCHRONOUS")
+    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
     node = executor = None
     rc = 0
     try:
         node = SimulatorNode(argv)
         executor = make_executor(node.cfg.executor)
         executor.add_node(node)
-        # (EventsExecutor.spin_until_future_complete never returned here: poll instead.)
-        while not node.finished:
+        # (EventsExecutor.spin() and spin_until_future_complete() never returned here: poll.)
+        while not node.finished and not stop:
             executor.spin_once(timeout_sec=0.1)
         if node.error is not None:
             print(f"error: {node.error}", file=sys.stderr)
             rc = 1
-        if not node.flush_events():
+        if node.finished and not node.flush_events():
             node.get_logger().warn("not every subscriber acknowledged the events within 10 s")
     except ArenaError as e:
         print(f"error: {e}", file=sys.stderr)
         rc = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except ExternalShutdownException:
         pass
     finally:
         if executor is not None:

@@ -99,8 +99,10 @@ def core_rate(steps: int, obstacles: int) -> float:
 
 
 def one_run(args, domain_id: int, log_dir: str) -> tuple[float, int]:
+    # The environment bringup gives its nodes (synchronous Fast DDS publication included).
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                ROS_LOG_DIR=log_dir)
+    env.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
     timeout_s = args.steps_per_episode * 0.1
     sim_cmd = [sys.executable, "-m", "arena_sim.node", "--ros-args",
                "--params-file", str(ROOT / "params/simulator.yaml"),

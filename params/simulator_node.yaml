@@ -10,6 +10,7 @@ simulator:
     lockstep_stall_s: 60.0    # wall s without an answer before the suite stops with an error
     resend_s: 1.0             # lockstep: re-send a step after this many wall s without an answer
     expect_cmd_publisher: true  # start only once /cmd_vel has a publisher
+    executor: events          # events (rclpy's C++ EventsExecutor, ~2x faster) | single
     # reset_services: [/global_planner/reset, /waypoint_generator/reset, /local_planner/reset]
     # expect_nodes: [global_planner, waypoint_generator, local_planner, evaluator]
     #   (rclpy cannot type an empty list: leave a list out instead of writing [])
