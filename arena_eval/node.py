@@ -28,7 +28,7 @@ from std_msgs.msg import String
 from arena_eval.metrics import EpisodeCollector
 from arena_eval.results import CellKey, ResultsWriter
 from arena_eval.tables import long_table
-from arena_planners.node import core_parameters, node_params_file, run_node
+from arena_planners.node import core_parameters, core_source, errors_named, node_params_file, run_node
 from arena_sim import codec
 from arena_sim.params import PARAMS_DIR, load_params, param
 
@@ -80,8 +80,10 @@ class EvaluatorNode(Node):
     def __init__(self, **node_kwargs):
         node_kwargs.setdefault("automatically_declare_parameters_from_overrides", True)
         super().__init__(NODE_NAME, **node_kwargs)
-        self.params = load_params(EvaluatorParams, node_params_file(NODE_NAME, PARAMS_FILE, node_kwargs.get("cli_args")),
-                                  NODE_NAME, core_parameters(self, ()))
+        path = node_params_file(NODE_NAME, PARAMS_FILE, node_kwargs.get("cli_args"))
+        overrides = core_parameters(self, ())
+        with errors_named(path, core_source(path, NODE_NAME, overrides)):
+            self.params = load_params(EvaluatorParams, path, NODE_NAME, overrides)
         p = self.params
         self.key = CellKey(p.planner, p.map, p.obstacles, p.speed, p.seed)
         self.writer = ResultsWriter(p.out_dir, [self.key], resume=p.resume)

@@ -34,8 +34,8 @@ from rclpy.task import Future
 from std_srvs.srv import Trigger
 
 from arena_planners.astar import PARAMS_FILE, PARAMS_NODE, AStarParams, AStarPlanner
-from arena_planners.node import (core_parameters, node_parameter, node_params_file, params_source, run_node,
-                                 step_subscription)
+from arena_planners.node import (core_parameters, core_source, errors_named, node_parameter, node_params_file,
+                                 params_source, run_node, step_subscription)
 from arena_sim import codec
 from arena_sim.errors import PlanningError
 from arena_sim.params import load_params
@@ -61,8 +61,10 @@ class GlobalPlannerNode(Node):
         robot = RobotParams.load(node_parameter(self, "robot_params", str(ROBOT_PARAMS_FILE), source))
         self._buffer_size = max(1, node_parameter(self, "scan_buffer", 32, source))
         self._scan_wait_s = node_parameter(self, "scan_wait_s", 5.0, source)
-        params = load_params(AStarParams, node_params_file(NODE_NAME, PARAMS_FILE, cli_args), NODE_NAME,
-                             core_parameters(self, self.NODE_KEYS))
+        path = node_params_file(NODE_NAME, PARAMS_FILE, cli_args)
+        overrides = core_parameters(self, self.NODE_KEYS)
+        with errors_named(path, core_source(path, NODE_NAME, overrides)):
+            params = load_params(AStarParams, path, NODE_NAME, overrides)
         self.planner = AStarPlanner(robot, params)
 
         self.world = None

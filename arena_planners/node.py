@@ -27,6 +27,7 @@ import array
 import signal
 import sys
 from collections import OrderedDict
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -39,7 +40,7 @@ from std_srvs.srv import Trigger
 from arena_planners.base import make_planner, params_file
 from arena_sim import codec
 from arena_sim.errors import ArenaError, ConfigError
-from arena_sim.params import read_yaml
+from arena_sim.params import node_section, read_yaml
 from arena_sim.types import ROBOT_PARAMS_FILE, RobotParams
 
 NODE_NAME = "local_planner"
@@ -72,6 +73,27 @@ def params_source(node_name: str, cli_args: Iterable[str] | None = None) -> str:
     """How error messages name where a node's parameters came from."""
     files = params_files(cli_args)
     return files[-1] if files else f"{node_name} parameters"
+
+
+def core_source(path: Path, node_name: str, overrides: dict) -> str:
+    """How errors name a core's parameters: the file, plus the ``-p`` keys that differ from it
+    (rclpy hands the file's own keys over as parameters too)."""
+    try:
+        in_file = node_section(path, node_name) if Path(path).is_file() else {}
+    except ConfigError:
+        in_file = {}
+    extra = sorted(k for k, v in overrides.items() if k not in in_file or in_file[k] != v)
+    return str(path) + (f" with -p {', '.join(extra)}" if extra else "")
+
+
+@contextmanager
+def errors_named(path: Path, source: str):
+    """Re-raise a ConfigError that names ``path`` as naming ``source`` instead."""
+    try:
+        yield
+    except ConfigError as e:
+        msg = str(e)
+        raise ConfigError(source + msg[len(str(path)):] if msg.startswith(str(path)) else msg) from None
 
 
 def _plain(value: Any) -> Any:
@@ -165,7 +187,9 @@ class LocalPlannerNode(Node):
         # Defaults from params/<planner>.yaml (or the file the node was started with), then
         # the node's parameters on top: the planner sees what headless mode reads.
         path = node_params_file(NODE_NAME, params_file(name), node_kwargs.get("cli_args"))
-        self.planner = make_planner(name, robot, path, core_parameters(self, self.NODE_KEYS))
+        overrides = core_parameters(self, self.NODE_KEYS)
+        with errors_named(path, core_source(path, NODE_NAME, overrides)):
+            self.planner = make_planner(name, robot, path, overrides)
         self._required = ("odom", "scan", "subgoal", "local_plan") + (
             ("obstacles",) if self.planner.needs_obstacles else ())
 

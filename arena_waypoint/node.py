@@ -44,8 +44,8 @@ from rclpy.task import Future
 from std_srvs.srv import Trigger
 
 from arena_eval.episode import replan_event
-from arena_planners.node import (core_parameters, node_parameter, node_params_file, params_source, run_node,
-                                 step_publisher, step_subscription)
+from arena_planners.node import (core_parameters, core_source, errors_named, node_parameter, node_params_file,
+                                 params_source, run_node, step_publisher, step_subscription)
 from arena_sim import codec
 from arena_sim.errors import PlanningError
 from arena_sim.params import load_params
@@ -78,8 +78,10 @@ class WaypointNode(Node):
         source = params_source(NODE_NAME, cli_args)
         self._retry_ns = int(node_parameter(self, "plan_retry_s", 1.0, source) * 1e9)
         self._cache_size = max(1, node_parameter(self, "answer_cache", 8, source))
-        params = load_params(WaypointParams, node_params_file(NODE_NAME, PARAMS_FILE, cli_args), NODE_NAME,
-                             core_parameters(self, self.NODE_KEYS))
+        path = node_params_file(NODE_NAME, PARAMS_FILE, cli_args)
+        overrides = core_parameters(self, self.NODE_KEYS)
+        with errors_named(path, core_source(path, NODE_NAME, overrides)):
+            params = load_params(WaypointParams, path, NODE_NAME, overrides)
         self.wg = WaypointGenerator(params)
 
         self._goal: np.ndarray | None = None

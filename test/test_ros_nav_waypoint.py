@@ -231,3 +231,21 @@ def test_terminal_observation_after_episode_end_gets_no_answer(graph):
     wait_for(lambda: len(probe.received["/subgoal"]) == 2, what="the next stamp's answer")
     assert codec.time_to_stamp(probe.received["/subgoal"][1].header.stamp) == 7 * DT
     assert len(planner.requests) == 1 and replans(probe) == []
+
+
+@pytest.mark.parametrize("override, needle", [
+    (("d_ahead", -1.0), r"with -p d_ahead: key 'd_ahead' = -1.0 out of range"),
+    (("mode", "nearest"), "key 'mode' = 'nearest' must be one of spatial_horizon, subsample"),
+    (("bogus", 2), "unknown key 'bogus'"),
+    (("plan_retry_s", "soon"), "key 'plan_retry_s' = 'soon' must be of type float"),
+])
+def test_bad_parameters_fail_at_start_naming_key_and_source(override, needle):
+    from rclpy.parameter import Parameter
+
+    from arena_sim.errors import ConfigError
+    h = RosHarness()
+    try:
+        with pytest.raises(ConfigError, match=needle):
+            WaypointNode(context=h.context, parameter_overrides=[Parameter(override[0], value=override[1])])
+    finally:
+        h.close()
