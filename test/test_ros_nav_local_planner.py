@@ -191,3 +191,36 @@ def test_hosts_each_shipped_planner_with_the_parameters_headless_mode_reads(name
         node.destroy_node()
     finally:
         h.close()
+
+
+def test_a_planner_that_needs_obstacles_waits_for_them(tmp_path):
+    """A registered third-party planner declaring ``needs_obstacles`` also gets /obstacles(t_k)."""
+    from arena_planners.base import LocalPlanner, register
+
+    @register("test_needs_obstacles")
+    class CountObstacles(LocalPlanner):
+        needs_obstacles = True
+
+        def compute(self, obs):
+            return 0.01 * len(obs.obstacles), float(obs.obstacles[:, 4].sum())
+
+    h = RosHarness()
+    node = h.add(LocalPlannerNode(context=h.context,
+                                  parameter_overrides=[Parameter("planner", value="test_needs_obstacles")]))
+    probe = h.add(Probe(h.context, listen=("/cmd_vel",)))
+    h.start()
+    try:
+        probe.wait_matched(INPUTS + ("/obstacles",))
+        obs = observation(4 * DT)
+        probe.pub("/goal_pose", codec.encode_goal(obs.goal, obs.stamp))
+        publish_step(probe, obs)
+        wait_for(lambda: len(node._pending) == 1 and len(node._pending[obs.stamp]) == 4, what="step buffered")
+        assert probe.received["/cmd_vel"] == []
+        probe.pub("/obstacles", codec.encode_obstacles(np.array([[2.0, 1.0, 0.1, 0.0, 0.25],
+                                                                 [3.0, 2.0, 0.0, 0.1, 0.5]]), obs.stamp))
+        wait_for(lambda: len(probe.received["/cmd_vel"]) == 1, what="the answer with obstacles")
+        assert cmds(probe)[0] == (pytest.approx(0.02), pytest.approx(0.75), obs.stamp)
+    finally:
+        h.close()
+        from arena_planners import base
+        base._REGISTRY.pop("test_needs_obstacles", None)  # keep the registry as other tests expect it
