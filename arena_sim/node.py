@@ -44,7 +44,6 @@ from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
-from rclpy.task import Future
 from std_srvs.srv import Trigger
 
 from arena_sim import codec
@@ -133,6 +132,9 @@ class SimulatorNode(Node):
         argv = list(sys.argv if argv is None else argv) + list(node_kwargs.get("cli_args") or [])
         source = ", ".join(params_files(argv)) or "simulator parameters"
         values = {name: p.value for name, p in self.get_parameters_by_prefix("").items()}
+        if values.get("use_sim_time"):
+            raise ConfigError(f"{source}: key 'use_sim_time' must be false for the simulator (it publishes /clock "
+                              "and its own timers run on wall time)")
         self.cfg, sim_params = split_parameters(values, source)
         cfg = self.cfg
 
@@ -164,7 +166,6 @@ class SimulatorNode(Node):
         self._reset_clients = {name: self.create_client(Trigger, name) for name in cfg.reset_services}
 
         self.finished = False
-        self.done = Future()  # completes when the suite ends or fails
         self.error: str | None = None
         self.steps = self.resends = self.dropped = self.episodes_done = 0
         self._phase = WAITING
@@ -242,6 +243,8 @@ class SimulatorNode(Node):
     def _begin_episode(self) -> None:
         seed = self._episode_seed(self.cfg.seed, self.cfg.cell_index, self._episode)
         obs, events = self.sim.reset(seed, self._episode)
+        if self._episode == 0:  # the suite's clock starts after the first reset (numba compiles there)
+            self._suite_wall, self._suite_cpu = time.monotonic(), time.process_time()
         self._publish_events(events)
         self._pubs["/goal_pose"].publish(codec.encode_goal(obs.goal, obs.stamp))
         self._latest_cmd = None
@@ -308,7 +311,6 @@ class SimulatorNode(Node):
                                f"{self.resends} re-sent, {self.dropped} command(s) dropped")
         self._phase = FINISHED
         self.finished = True
-        self.done.set_result(True)
 
     def _fail(self, message: str) -> None:
         if self._rt_timer is not None:
@@ -317,7 +319,6 @@ class SimulatorNode(Node):
         self._phase = FINISHED
         self.finished = True
         self.get_logger().error(message)
-        self.done.set_result(False)
 
     # --- callbacks -----------------------------------------------------------------------
     def _on_cmd(self, msg) -> None:
@@ -351,7 +352,6 @@ class SimulatorNode(Node):
             missing = self.graph_missing()
             if not missing:
                 self.get_logger().info("graph matched: starting the suite")
-                self._suite_wall, self._suite_cpu = time.monotonic(), time.process_time()
                 self._start_episode()
             elif now - self._phase_since > cfg.lockstep_stall_s:
                 self._fail(f"graph not ready after {cfg.lockstep_stall_s:g} s: {'; '.join(missing)}")

@@ -165,6 +165,7 @@ def test_real_time_mode_steps_on_its_own_and_stops_without_commands(harness, tmp
     ({"episodes": "many"}, "key 'episodes' = 'many' must be of type int"),
     ({"reset_services": ["local_planner/reset"]}, "absolute service name"),
     ({"timeout_s": -1.0}, "key 'timeout_s' = -1.0 out of range"),  # a core (SimParams) key
+    ({"use_sim_time": True}, "use_sim_time' must be false"),
 ])
 def test_bad_parameters_fail_with_one_line(harness, tmp_path, params, match):
     with pytest.raises(ConfigError, match=match):
