@@ -178,3 +178,20 @@ def test_bad_map_and_scenario(harness, tmp_path):
         sim_node(harness, map="nosuchmap")
     with pytest.raises(ArenaError, match="missing.yaml"):
         sim_node(harness, map="empty", scenario=str(tmp_path / "missing.yaml"))
+
+
+def test_obstacles_cloud_and_markers_only_while_subscribed(harness, tmp_path):
+    peer = harness.add(Peer(harness.context, listen=("/odom", "/obstacles")))
+    sim = sim_node(harness, map="empty", obstacles=3, speed=0.2, episodes=1)
+    wait_for(lambda: peer.got("/odom") and peer.got("/obstacles"), 60, "the first observation")
+    assert sim._pubs["/obstacles/markers"].get_subscription_count() == 0
+    cloud, stamp = codec.decode_obstacles(peer.got("/obstacles")[0])
+    assert cloud.shape == (3, 5) and np.all((cloud[:, 4] >= 0.2 - 1e-6) & (cloud[:, 4] <= 0.3 + 1e-6))
+    assert stamp == codec.time_to_stamp(peer.got("/odom")[0].header.stamp)
+    viewer = harness.add(Peer(harness.context, name="viewer", listen=("/obstacles/markers",)))
+    wait_for(lambda: sim._pubs["/obstacles/markers"].get_subscription_count() == 1, 30, "the viewer to match")
+    peer.cmd_pub.publish(codec.encode_command(0.0, 0.0, stamp))  # one step: markers go out now
+    wait_for(lambda: viewer.got("/obstacles/markers"), 30, "markers")
+    markers = viewer.got("/obstacles/markers")[-1].markers
+    assert len(markers) == 4 and markers[0].action == markers[0].DELETEALL
+    assert [m.scale.x for m in markers[1:]] == pytest.approx([2 * r for r in cloud[:, 4]], abs=1e-6)
