@@ -20,6 +20,10 @@ incomplete stamps are dropped once a newer one is answered, so real-time mode (w
 simulator applies the latest command) works with the same code. ``~/reset``
 (std_srvs/Trigger) calls ``planner.reset()`` and forgets goal and buffers; observations that
 arrive before the next /goal_pose wait for it.
+
+The module also holds the few helpers the arena nodes share: parameter handling
+(``core_parameters``, ``node_parameter``, ``node_params_file``), per-step topics without
+default QoS event handlers, and ``run_node`` (signals, exit codes, clean shutdown).
 """
 from __future__ import annotations
 
