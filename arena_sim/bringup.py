@@ -161,6 +161,20 @@ def check_options(args) -> None:
                               "or choose another --out")
 
 
+def finished_episodes(args, n_obstacles: int, speed: float) -> list[int]:
+    """Indices (< --episodes) of the episodes --out's episodes.csv already holds for this run's
+    cell, as the evaluator files them; empty without --resume or without the file."""
+    path = args.out / "episodes.csv" if args.out is not None else None
+    if not args.resume or path is None or not path.is_file():
+        return []
+    from arena_eval.results import CellKey, read_episodes, row_key
+
+    key = CellKey(args.planner, str(args.map), int(n_obstacles), float(speed), int(args.seed))
+    cell = (key.planner, key.map, key.obstacles, key.speed, key.seed)
+    rows = read_episodes(path)  # a truncated last line (a crash) is not a finished episode
+    return sorted({k[5] for k in map(row_key, rows) if k[:5] == cell and 0 <= k[5] < args.episodes})
+
+
 def plan_nodes(args, n_obstacles: int, speed: float) -> list[NodeSpec]:
     """The nodes to start, with their parameters; only those whose module is installed."""
     ros = {"use_sim_time": True}
@@ -183,6 +197,9 @@ def plan_nodes(args, n_obstacles: int, speed: float) -> list[NodeSpec]:
            "mode": "lockstep" if args.real_time_factor is None else "real_time"}
     if args.real_time_factor is not None:
         sim["real_time_factor"] = float(args.real_time_factor)
+    skip = finished_episodes(args, n_obstacles, speed)
+    if skip:  # (rclpy cannot type an empty list parameter) the simulator leaves them out, the evaluator keeps their rows
+        sim["skip_episodes"] = skip
     names = [c.name for c in others]
     resets = [f"/{n}/reset" for n in names if n != "evaluator"]
     if resets:  # rclpy cannot type an empty list parameter
@@ -316,7 +333,12 @@ def _run(args, launcher: Launcher) -> int:
     # Synchronous Fast DDS publication: each hop of a lockstep step costs less CPU and latency.
     launcher.env.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
     launcher.log_dir = log_dir
-    specs = plan_nodes(args, n_obstacles, speed)
+    try:
+        specs = plan_nodes(args, n_obstacles, speed)
+    except ArenaError as e:  # e.g. an unreadable episodes.csv to resume
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    skipped = specs[0].params.get("skip_episodes", [])
     mode = "lockstep" if args.real_time_factor is None else f"real time x{args.real_time_factor:g}"
     print(f"arena bringup: {args.episodes} episode(s) of {scenario.name} on {args.map}, planner {args.planner}, "
           f"seed {args.seed}, {mode}, ROS domain {domain_id}\n"
@@ -324,6 +346,9 @@ def _run(args, launcher: Launcher) -> int:
           f"  results: {args.out}/ (episodes.csv, summary.csv, trajectories/)\n"
           f"  logs:    {log_dir}/\n"
           f"  inspect: python -m arena_sim.topic --domain-id {domain_id} list", flush=True)
+    if args.resume:
+        print(f"  resume:  {len(skipped)} of {args.episodes} episode(s) already in {args.out / 'episodes.csv'}: "
+              "not simulated again", flush=True)
     if args.planner == "none":
         print(f"  waiting for your node on /cmd_vel (ROS_DOMAIN_ID={domain_id}, "
               f"ROS_AUTOMATIC_DISCOVERY_RANGE={launcher.env['ROS_AUTOMATIC_DISCOVERY_RANGE']})", flush=True)

@@ -10,7 +10,9 @@ stamp is the core's integer-nanosecond sim time (it never uses ``use_sim_time`` 
 
 It runs a suite of ``episodes`` episodes; episode k uses the seed
 ``SeedSequence([seed, cell_index, k])`` (arena_eval.seeds), as headless mode does. Then it
-publishes ``suite_end``, waits until every event is acknowledged, and exits 0.
+publishes ``suite_end``, waits until every event is acknowledged, and exits 0. Episodes in
+``skip_episodes`` (those a resumed run finished before; the launcher's ``--resume`` passes
+them) are not simulated; the others keep their index and so their seed.
 
 Lockstep (``mode: lockstep``, ARCHITECTURE.md "Time and lockstep"):
 - start once every node of ``expect_nodes`` is in the graph with all its subscriptions to
@@ -33,6 +35,7 @@ Exit codes: 0 suite done, 1 stalled or a reset refused, 2 bad parameters (one li
 """
 from __future__ import annotations
 
+import array
 import os
 import signal
 import sys
@@ -76,6 +79,7 @@ class SimNodeParams:
     expect_nodes: tuple[str, ...] = param((), help="nodes whose subscriptions must be matched before the start")
     expect_cmd_publisher: bool = param(True, help="wait for a /cmd_vel publisher before the start")
     episodes: int = param(20, 1, 10**7, help="episodes in the suite")
+    skip_episodes: tuple[int, ...] = param((), help="episode indices not to simulate (finished in a resumed run)")
     seed: int = param(1, 0, None, help="suite seed")
     cell_index: int = param(0, 0, None, help="cell index in a suite grid (episode seeds)")
     map: str = param("office", help="shipped map name or map_server YAML path")
@@ -89,6 +93,9 @@ class SimNodeParams:
         for name in self.reset_services:
             if not name.startswith("/"):
                 raise ValueError(f"key 'reset_services' entry {name!r} must be an absolute service name")
+        for k in self.skip_episodes:
+            if not 0 <= k < self.episodes:
+                raise ValueError(f"key 'skip_episodes' entry {k} must be an episode index in [0, {self.episodes})")
 
 
 def params_files(argv: list[str]) -> list[str]:
@@ -111,7 +118,8 @@ def split_parameters(values: dict, source: str):
         if key in ROS_PARAMS or key.startswith("qos_overrides."):
             continue
         if key in node_keys:
-            node_map[key] = list(value) if isinstance(value, (list, tuple)) else value
+            # (rclpy hands integer and float arrays over as array.array)
+            node_map[key] = list(value) if isinstance(value, (list, tuple, array.array)) else value
         elif key in core_keys:
             core_map[key] = value
         else:
@@ -169,7 +177,9 @@ class SimulatorNode(Node):
         self.error: str | None = None
         self.steps = self.resends = self.dropped = self.episodes_done = 0
         self._phase = WAITING
+        self._skip = frozenset(cfg.skip_episodes)
         self._episode = 0
+        self._suite_wall = None
         self._step_index = 0
         self._phase_since = time.monotonic()
         self._last_report = self._phase_since
@@ -214,6 +224,16 @@ class SimulatorNode(Node):
 
     # --- episodes ------------------------------------------------------------------------
     def _start_episode(self) -> None:
+        """Reset the graph for the next episode not in ``skip_episodes``; the suite's end if none is left."""
+        skipped = []
+        while self._episode in self._skip:
+            skipped.append(self._episode)
+            self._episode += 1
+        if skipped:
+            self.get_logger().info(f"episode(s) {', '.join(map(str, skipped))} finished before: not simulated")
+        if self._episode >= self.cfg.episodes:
+            self._end_suite()
+            return
         self._phase = RESETTING
         self._phase_since = self._reset_sent = time.monotonic()
         self._reset_pending = set(self._reset_clients)
@@ -243,7 +263,7 @@ class SimulatorNode(Node):
     def _begin_episode(self) -> None:
         seed = self._episode_seed(self.cfg.seed, self.cfg.cell_index, self._episode)
         obs, events = self.sim.reset(seed, self._episode)
-        if self._episode == 0:  # the suite's clock starts after the first reset (numba compiles there)
+        if self._suite_wall is None:  # the suite's clock starts after the first reset (numba compiles there)
             self._suite_wall, self._suite_cpu = time.monotonic(), time.process_time()
         self._publish_events(events)
         self._pubs["/goal_pose"].publish(codec.encode_goal(obs.goal, obs.stamp))
@@ -299,11 +319,13 @@ class SimulatorNode(Node):
             self._rt_timer.cancel()
         self.episodes_done += 1
         self._episode += 1
-        if self._episode < self.cfg.episodes:
-            self._start_episode()
-            return
+        self._start_episode()
+
+    def _end_suite(self) -> None:
         self._publish_events([{"schema": codec.EVENT_SCHEMA, "type": "suite_end",
                                "episodes": self.episodes_done, "stamp": self.sim.stamp}])
+        if self._suite_wall is None:  # every episode was skipped
+            self._suite_wall, self._suite_cpu = time.monotonic(), time.process_time()
         wall = time.monotonic() - self._suite_wall
         cpu_ms = (time.process_time() - self._suite_cpu) * 1e3 / max(self.steps, 1)
         self.get_logger().info(f"suite finished: {self.episodes_done} episode(s), {self.steps} steps in {wall:.1f} s "

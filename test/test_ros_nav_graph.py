@@ -113,6 +113,30 @@ def test_lockstep_and_headless_give_identical_rows(lockstep_run, tmp_path):
     assert len({(r["time_s"], r["path_m"]) for r in ros_rows}) > 1 or any(r["replans"] != "0" for r in ros_rows)
 
 
+def test_resumed_run_gives_the_uninterrupted_rows_and_simulates_only_the_missing(lockstep_run, tmp_path):
+    """A run interrupted after its first episode (its results directory cut to that row, as
+    the per-episode flush leaves it) and resumed: only the missing episodes are simulated,
+    with their own seeds, and the final episodes.csv equals the uninterrupted run's."""
+    proc, out, scenario = lockstep_run
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
+    full = (out / "episodes.csv").read_text()
+    resumed = tmp_path / "resumed"
+    (resumed / "trajectories").mkdir(parents=True)
+    lines = full.splitlines(keepends=True)
+    (resumed / "episodes.csv").write_text("".join(lines[:2]))  # header + episode 0
+    for traj in (out / "trajectories").glob("*_ep0.json"):
+        (resumed / "trajectories" / traj.name).write_bytes(traj.read_bytes())
+    run = run_bringup(["--map", "empty", "--scenario", str(scenario), "--planner", "dwa", "--episodes",
+                       str(EPISODES), "--seed", str(SEED), "--out", str(resumed), "--resume"], tmp_path)
+    assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-2000:]
+    assert f"1 of {EPISODES} episode(s) already in" in run.stdout
+    assert (resumed / "episodes.csv").read_text() == full
+    sim_log = (resumed / "logs" / "simulator.log").read_text()
+    assert "episode(s) 0 finished before: not simulated" in sim_log
+    assert f"suite finished: {EPISODES - 1} episode(s)" in sim_log
+    assert len(list((resumed / "trajectories").glob("*.json"))) == EPISODES
+
+
 def test_real_time_graph_reaches_the_goal(tmp_path):
     """Real-time mode (wall-clock stepping at 2x, latest command applied): the same graph
     drives the robot to the goal of the first episode."""

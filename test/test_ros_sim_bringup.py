@@ -51,6 +51,30 @@ def test_unknown_option_and_existing_results(capsys, tmp_path):
     assert rc == 2 and "already holds results" in err and "--resume" in err
 
 
+def test_resume_passes_the_cells_finished_episodes_to_the_simulator(tmp_path, capsys):
+    from arena_eval.results import EPISODE_COLUMNS
+    out = tmp_path / "run"
+    out.mkdir()
+
+    def row(planner, episode):
+        return ",".join([planner, "empty", "3", "0.1", "4", str(episode), "goal", "1", "9.00", "2.000", "0", "0"])
+    # Episodes 0 and 2 of this cell, one of another planner's cell, and a cut last line (a crash).
+    (out / "episodes.csv").write_text("\n".join([",".join(EPISODE_COLUMNS), row("dwa", 2), row("mpc", 1),
+                                                 row("dwa", 0), row("dwa", 1)[:-3]]))
+    args = bringup.build_parser().parse_args(["--map", "empty", "--planner", "dwa", "--obstacles", "3", "--speed",
+                                              "0.1", "--seed", "4", "--episodes", "3", "--out", str(out), "--resume"])
+    sim = bringup.plan_nodes(args, 3, 0.1)[0]
+    assert sim.name == "simulator" and sim.params["skip_episodes"] == [0, 2]
+    args.resume = False  # without --resume nothing is skipped (the empty list is left out: rclpy cannot type it)
+    assert "skip_episodes" not in bringup.plan_nodes(args, 3, 0.1)[0].params
+    args.resume, args.episodes = True, 1  # indices beyond --episodes are not passed
+    assert bringup.plan_nodes(args, 3, 0.1)[0].params["skip_episodes"] == [0]
+    (out / "episodes.csv").write_text("planner,nonsense\n")
+    rc = bringup.main(["--map", "empty", "--out", str(out), "--resume"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.startswith("error:") and "episodes.csv" in err and err.count("\n") == 1
+
+
 def test_parameter_values_stay_typed():
     assert bringup._ros_value("123") == '"123"'
     assert bringup._ros_value(["/a/reset", "/b/reset"]) == '["/a/reset", "/b/reset"]'

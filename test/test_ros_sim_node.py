@@ -141,6 +141,34 @@ def test_suite_with_resets_goal_before_observation_and_terminal_step_unanswered(
     assert start1["stamp"] == ends[0]["stamp"] + 100_000_000
 
 
+def test_skipped_episodes_are_not_simulated_and_keep_the_seeds_of_their_indices(harness, tmp_path):
+    """Resume: ``skip_episodes`` leaves those episodes out; the others keep the seed
+    SeedSequence([seed, cell_index, k]) of their index k."""
+    from arena_eval.seeds import episode_seed
+    from arena_sim.simulation import seed_json
+
+    peer = harness.add(Peer(harness.context, listen=("/odom", "/arena/events"), command=(0.3, 0.0)))
+    sim = sim_node(harness, **base_params(tmp_path, episodes=3, seed=7, cell_index=2, skip_episodes=[0, 2]))
+    wait_for(lambda: sim.finished, 90, "the suite")
+    assert sim.error is None and sim.episodes_done == 1
+    wait_for(lambda: any(e["type"] == "suite_end" for e in peer.events()), 10, "suite_end")
+    events = peer.events()
+    assert [(e["type"], e.get("episode")) for e in events] == [("episode_start", 1), ("episode_end", 1),
+                                                                ("suite_end", None)]
+    assert events[0]["seed"] == seed_json(episode_seed(7, 2, 1))
+    assert events[1]["reason"] == "goal"
+
+
+def test_every_episode_skipped_ends_the_suite_at_once(harness, tmp_path):
+    peer = harness.add(Peer(harness.context, listen=("/odom", "/arena/events"), command=(0.3, 0.0)))
+    sim = sim_node(harness, **base_params(tmp_path, episodes=2, skip_episodes=[1, 0]))
+    wait_for(lambda: sim.finished, 60, "the suite")
+    assert sim.error is None and sim.steps == 0 and sim.episodes_done == 0
+    wait_for(lambda: peer.events(), 10, "suite_end")
+    assert [e["type"] for e in peer.events()] == ["suite_end"] and peer.events()[0]["episodes"] == 0
+    assert not peer.got("/odom")
+
+
 def test_real_time_mode_steps_on_its_own_and_stops_without_commands(harness, tmp_path):
     peer = harness.add(Peer(harness.context, listen=("/odom",)))
     sim = sim_node(harness, **base_params(tmp_path, mode="real_time", real_time_factor=10.0, cmd_timeout=0.3))
@@ -166,6 +194,8 @@ def test_real_time_mode_steps_on_its_own_and_stops_without_commands(harness, tmp
     ({"reset_services": ["local_planner/reset"]}, "absolute service name"),
     ({"timeout_s": -1.0}, "key 'timeout_s' = -1.0 out of range"),  # a core (SimParams) key
     ({"use_sim_time": True}, "use_sim_time' must be false"),
+    ({"skip_episodes": [0, 1]}, r"key 'skip_episodes' entry 1 must be an episode index in \[0, 1\)"),
+    ({"skip_episodes": ["0"]}, "skip_episodes"),
 ])
 def test_bad_parameters_fail_with_one_line(harness, tmp_path, params, match):
     with pytest.raises(ConfigError, match=match):
