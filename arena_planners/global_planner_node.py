@@ -207,7 +207,9 @@ class GlobalPlannerNode(Node):
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_node(GlobalPlannerNode, argv)
+    # The SingleThreadedExecutor: GetPlan's handler is a coroutine (it awaits the map and
+    # scan(t_k)), which rclpy's EventsExecutor does not run (it answers with the coroutine).
+    return run_node(GlobalPlannerNode, argv, executor="single")
 
 
 if __name__ == "__main__":

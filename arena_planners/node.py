@@ -23,11 +23,13 @@ arrive before the next /goal_pose wait for it.
 
 The module also holds the few helpers the arena nodes share: parameter handling
 (``core_parameters``, ``node_parameter``, ``node_params_file``), per-step topics without
-default QoS event handlers, and ``run_node`` (signals, exit codes, clean shutdown).
+default QoS event handlers, and ``run_node`` (EventsExecutor polling, signals, exit codes,
+clean shutdown).
 """
 from __future__ import annotations
 
 import array
+import os
 import signal
 import sys
 from collections import OrderedDict
@@ -37,8 +39,9 @@ from typing import Any, Iterable
 
 import rclpy
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
 from arena_planners.base import make_planner, params_file
@@ -143,22 +146,47 @@ def step_publisher(node: Node, topic: str):
                                  event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
 
 
-def run_node(make_node, argv: list[str] | None = None) -> int:
-    """Spin the node ``make_node()`` until Ctrl-C / SIGTERM; exit code 2 for an ArenaError at start."""
-    # Children of a non-interactive shell inherit an ignored SIGINT (ROS2_ON_PYPI.md).
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    rclpy.init(args=sys.argv if argv is None else argv)
-    node = None
+POLL_S = 0.1  # spin_once timeout: how soon a stop signal is seen when no message comes
+
+
+def run_node(make_node, argv: list[str] | None = None, executor: str = "events") -> int:
+    """Spin the node ``make_node()`` until SIGINT / SIGTERM; exit code 2 for an ArenaError at start.
+
+    ``executor``: ``events`` (rclpy's C++ EventsExecutor, 2-4x less executor time per lockstep
+    message than ``single``, the SingleThreadedExecutor). EventsExecutor.spin() never returns
+    in this rclpy and rclpy's signal handlers do not stop it, so the node installs its own
+    SIGINT/SIGTERM handlers (a signal only sets a flag, no KeyboardInterrupt inside a
+    callback, and it also overrides the SIGINT a non-interactive shell's child inherits as
+    ignored) and polls spin_once: a signal stops the node within ``POLL_S``.
+    """
+    stop: list[int] = []
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, lambda signum, _frame: stop.append(signum))
+    # Fast DDS sends in the publishing thread (no sender-thread wake-up per message); read
+    # when rclpy initialises. The launcher sets it too; here for nodes started by hand.
+    os.environ.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
+    rclpy.init(args=sys.argv if argv is None else argv, signal_handler_options=SignalHandlerOptions.NO)
+    node = spinner = None
     rc = 0
     try:
         node = make_node()
-        rclpy.spin(node)
+        if executor == "events":
+            from rclpy.experimental import EventsExecutor
+            spinner = EventsExecutor()
+        else:
+            spinner = SingleThreadedExecutor()
+        spinner.add_node(node)
+        context = node.context
+        while not stop and context.ok():
+            spinner.spin_once(timeout_sec=POLL_S)
     except ArenaError as e:
         print(f"error: {e}", file=sys.stderr)
         rc = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        if spinner is not None:
+            spinner.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
