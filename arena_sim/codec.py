@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any, Iterable, Mapping
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PoseStamped, Quaternion, TwistStamped
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, TwistStamped
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
@@ -183,11 +183,19 @@ decode_subgoal = decode_goal
 
 # --- paths: /plan, /local_plan ---------------------------------------------------------
 def encode_path(path: np.ndarray, stamp: int, frame_id: str = MAP_FRAME) -> Path:
-    """(N, 2) points [m] -> nav_msgs/Path; each pose faces the next point (for viewers)."""
+    """(N, 2) points [m] -> nav_msgs/Path; each pose faces the next point (for viewers).
+
+    The poses share the path's header object (same stamp and frame). They are built by
+    filling the message slots directly (``object.__new__``): rosidl's constructors and
+    checked setters cost about 40 us per pose here, and the waypoint node sends a local
+    plan every lockstep step; the values are checked here instead (finite floats).
+    """
     pts = np.asarray(path, dtype=float)
     if pts.ndim != 2 or pts.shape[1] < 2:
         raise MessageError(f"path must be (N, 2), got shape {pts.shape}")
     pts = pts[:, :2]
+    if not np.isfinite(pts).all():
+        raise MessageError("path: non-finite point")
     msg = Path()
     msg.header.stamp = stamp_to_time(stamp)
     msg.header.frame_id = frame_id
@@ -197,14 +205,18 @@ def encode_path(path: np.ndarray, stamp: int, frame_id: str = MAP_FRAME) -> Path
         yaws = np.append(yaws, yaws[-1])
     else:
         yaws = np.zeros(len(pts))
-    t = msg.header.stamp
+    header, new = msg.header, object.__new__
     poses = []
-    for (x, y), yaw in zip(pts.tolist(), yaws.tolist()):
-        ps = PoseStamped()
-        ps.header.stamp = t
-        ps.header.frame_id = frame_id
-        ps.pose.position.x, ps.pose.position.y = x, y
-        ps.pose.orientation = yaw_to_quaternion(yaw)
+    for (x, y), qz, qw in zip(pts.tolist(), np.sin(0.5 * yaws).tolist(), np.cos(0.5 * yaws).tolist()):
+        position = new(Point)
+        position._x, position._y, position._z, position._check_fields = x, y, 0.0, False
+        orientation = new(Quaternion)
+        orientation._x, orientation._y, orientation._z, orientation._w = 0.0, 0.0, qz, qw
+        orientation._check_fields = False
+        pose = new(Pose)
+        pose._position, pose._orientation, pose._check_fields = position, orientation, False
+        ps = new(PoseStamped)
+        ps._header, ps._pose, ps._check_fields = header, pose, False
         poses.append(ps)
     msg.poses = poses
     return msg

@@ -102,6 +102,29 @@ def test_command_pose_plan_round_trips():
     assert codec.quaternion_to_yaw(msg.poses[0].pose.orientation) == pytest.approx(math.pi / 4)
 
 
+def test_fast_path_encoder_matches_the_checked_message_constructors():
+    """encode_path fills message slots directly; the result equals (field by field and on the
+    wire) the Path built with rosidl's checked constructors."""
+    from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
+    from nav_msgs.msg import Path
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import Header
+
+    pts = np.random.default_rng(3).random((23, 2)) * 10
+    stamp = 12_345_678_900
+    header = Header(stamp=codec.stamp_to_time(stamp), frame_id="map")
+    yaws = np.arctan2(np.diff(pts[:, 1]), np.diff(pts[:, 0])).tolist()
+    yaws.append(yaws[-1])
+    ref = Path(header=header, poses=[
+        PoseStamped(header=header, pose=Pose(position=Point(x=x, y=y), orientation=codec.yaw_to_quaternion(a)))
+        for (x, y), a in zip(pts.tolist(), yaws)])
+    msg = codec.encode_path(pts, stamp)
+    assert serialize_message(msg) == serialize_message(ref)
+    assert msg == ref
+    assert codec.encode_path(pts[:1], stamp).poses[0].pose.orientation.w == 1.0  # one point: no heading
+    assert len(codec.encode_path(np.zeros((0, 2)), stamp).poses) == 0
+
+
 def test_map_round_trip_non_square():
     occ = np.zeros((7, 11), dtype=bool)
     occ[0, :] = occ[:, 0] = True
@@ -152,6 +175,8 @@ def test_bad_pose_path_command_messages():
         codec.decode_goal(msg)
     with pytest.raises(MessageError, match="shape"):
         codec.encode_path(np.zeros(4), 0)
+    with pytest.raises(MessageError, match="non-finite"):
+        codec.encode_path([[0.0, 1.0], [math.inf, 2.0]], 0)
     with pytest.raises(MessageError, match="pose must be"):
         codec.encode_pose([1.0, 2.0, 3.0, 4.0], 0)
     cmd = codec.encode_command(0.1, 0.0, 0)
