@@ -94,3 +94,15 @@ def test_cli_reports_errors_in_one_line(tmp_path):
     assert r.returncode == 2 and r.stderr.strip().count("\n") == 0 and "not found" in r.stderr
     r = run("--out", str(tmp_path / "none"), "--resume")
     assert r.returncode == 2 and "no config of the run to resume" in r.stderr
+
+
+def test_resume_with_a_changed_parameter_logs_the_change(tmp_path):
+    cfg_path = _write(tmp_path, TINY)
+    out = tmp_path / "run"
+    train(load_config(cfg_path, {"ppo": {"total_steps": 2 * 64}}), out, progress=False)
+    cfg = load_config(out / "config.yaml", {"ppo": {"total_steps": 3 * 64, "learning_rate": 1e-4}})
+    train(cfg, out, resume=True, progress=False)
+    assert (out / "changes.log").read_text().strip() == \
+        "from update 2 (128 env steps): ppo.learning_rate: 0.00025 -> 0.0001"
+    assert load_config(out / "config.yaml").ppo.learning_rate == 1e-4
+    assert [r["lr"] for r in _rows(out)] == ["0.00025", "0.00025", "0.0001"]

@@ -230,6 +230,8 @@ class PPO:
 
     def load_state_dict(self, state: dict) -> None:
         self.optimizer.load_state_dict(state["optimizer"])
+        for group in self.optimizer.param_groups:  # the config's rate (same as saved unless changed on resume)
+            group["lr"] = self.p.learning_rate
         self.gen.set_state(state["generator"])
         self.global_step = int(state["global_step"])
         self.updates = int(state["updates"])

@@ -4,7 +4,8 @@ Writes into ``--out``: ``config.yaml`` (every value used), ``progress.csv`` (one
 reward, success, collision and timeout rates, curriculum stage, env-steps/s, losses),
 ``learning_curve.png``, ``curriculum.log`` (every stage change), ``checkpoint.pt`` (weights,
 optimiser, random-generator and curriculum state, every ``checkpoint_every`` updates) and
-``model.pt`` (the policy alone, what the ``drl`` planner loads).
+``model.pt`` (the policy alone, what the ``drl`` planner loads), and ``changes.log`` when a
+resume changed parameters (``--set section.key=value``).
 
 Exact resume: every ``checkpoint_every`` updates all worlds restart with episode seeds derived
 from (seed, update), and the checkpoint is taken right before that restart. So a run resumed with
@@ -235,6 +236,17 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress: bool = Tr
             w.writeheader()
             w.writerows(rows)
         log(f"resumed from {ckpt_path} at update {ppo.updates} ({ppo.global_step} env steps)")
+        # A resume may change parameters (--set): record what changed from which update on.
+        old_cfg = read_yaml(out / "config.yaml") if (out / "config.yaml").is_file() else {}
+        new_cfg = yaml.safe_load(cfg.to_yaml())
+        changed = [f"{sec}.{k}: {old_cfg.get(sec, {}).get('ros__parameters', {}).get(k)!r} -> {v!r}"
+                   for sec, body in new_cfg.items() for k, v in body["ros__parameters"].items()
+                   if old_cfg.get(sec, {}).get("ros__parameters", {}).get(k) != v and k != "total_steps"]
+        if changed:
+            with open(out / "changes.log", "a", encoding="utf-8") as f:
+                f.write(f"from update {ppo.updates} ({ppo.global_step} env steps): {'; '.join(changed)}\n")
+            (out / "config.yaml").write_text(cfg.to_yaml(), encoding="utf-8")
+            log(f"changed on resume: {'; '.join(changed)}")
     else:
         (out / "config.yaml").write_text(cfg.to_yaml(), encoding="utf-8")
         with open(csv_path, "w", newline="") as f:
@@ -312,6 +324,8 @@ def main(argv=None) -> int:
     ap.add_argument("--resume", action="store_true", help="continue from --out/checkpoint.pt")
     ap.add_argument("--seed", type=int, default=None, help="override train.seed")
     ap.add_argument("--total-steps", type=int, default=None, help="override ppo.total_steps")
+    ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    help="override one parameter (repeatable); on --resume the change is logged in changes.log")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     try:
@@ -320,6 +334,13 @@ def main(argv=None) -> int:
             overrides.setdefault("train", {})["seed"] = args.seed
         if args.total_steps is not None:
             overrides.setdefault("ppo", {})["total_steps"] = args.total_steps
+        for item in args.set:
+            key, sep, value = item.partition("=")
+            section, dot, name = key.partition(".")
+            if not sep or not dot or section not in dict(SECTIONS, env=None):
+                raise ConfigError(f"--set {item!r}: expected SECTION.KEY=VALUE with SECTION one of "
+                                  f"{', '.join(dict(SECTIONS, env=None))}")
+            overrides.setdefault(section, {})[name] = yaml.safe_load(value)
         if args.resume:
             cfg_path = Path(args.out) / "config.yaml"
             if not cfg_path.is_file():
