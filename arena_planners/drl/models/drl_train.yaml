@@ -11,7 +11,7 @@ ppo:
   ros__parameters:
     gamma: 0.99
     gae_lambda: 0.95
-    learning_rate: 0.001
+    learning_rate: 0.00025
     anneal_lr: false
     adam_eps: 1.0e-05
     clip_coef: 0.2
