@@ -69,6 +69,17 @@ class AStarParams:
 # --- numba kernels (continuous cell coordinates, blocked[iy, ix] uint8) ----------------
 
 @nb.njit(cache=True, error_model='numpy')
+def _heap_grow(keys, vals, size):
+    """Double the heap's capacity; returns (keys, vals, new capacity)."""
+    cap = 2 * keys.size
+    keys2 = np.empty(cap, np.int64)
+    vals2 = np.empty(cap, np.int32)
+    keys2[:size] = keys[:size]
+    vals2[:size] = vals[:size]
+    return keys2, vals2, cap
+
+
+@nb.njit(cache=True, error_model='numpy')
 def _heap_push(keys, vals, size, key, v):
     """4-ary min-heap insert (sift up with a hole); returns the new size. Four children per
     node halve the depth of a binary heap, which pays in pops, the A* hot spot."""
@@ -228,12 +239,7 @@ def _astar_kernel(blocked, sx, sy, gx, gy):
                 parent[nidx] = cur
                 hn = _octile(tx - dxs[k], ty - dys[k])
                 if size == cap:
-                    cap *= 2
-                    keys2 = np.empty(cap, np.int64)
-                    vals2 = np.empty(cap, np.int32)
-                    keys2[:size] = keys[:size]
-                    vals2[:size] = vals[:size]
-                    keys, vals = keys2, vals2
+                    keys, vals, cap = _heap_grow(keys, vals, size)
                 size = _heap_push(keys, vals, size, _key(ng + hn, hn), nidx)
     if not found:
         return np.empty(0, np.int64), np.inf
@@ -356,12 +362,7 @@ def _jps_kernel(blocked, sx, sy, gx, gy):
                 parent[j] = cur
                 hn = _octile(gx + 1 - jx, gy + 1 - jy)
                 if size == cap:
-                    cap *= 2
-                    keys2 = np.empty(cap, np.int64)
-                    vals2 = np.empty(cap, np.int32)
-                    keys2[:size] = keys[:size]
-                    vals2[:size] = vals[:size]
-                    keys, vals = keys2, vals2
+                    keys, vals, cap = _heap_grow(keys, vals, size)
                 size = _heap_push(keys, vals, size, _key(ng + hn, hn), j)
     if not found:
         return np.empty(0, np.int64), np.inf
