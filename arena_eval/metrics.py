@@ -22,102 +22,20 @@ from typing import Any, Iterable, Iterator, Mapping
 
 import numpy as np
 
-EVENT_SCHEMA = "arena.event/1"
+from arena_sim.events import EVENT_SCHEMA, MalformedEvent, validate_event  # noqa: F401 - EVENT_SCHEMA for producers
+
 TIMEOUT_S = 180.0  # the paper's episode limit
 MAX_COLLISIONS = 2  # success needs fewer collisions than this
 
-END_REASONS = ("goal", "timeout", "stalled", "aborted", "collision")
-REPLAN_REASONS = ("no_intersection", "off_course", "stuck")
-COLLISION_WITH = ("wall", "obstacle")
-
 log = logging.getLogger("arena_eval.metrics")
-
-
-class MalformedEvent(ValueError):
-    """An event that does not follow arena.event/1 (the message says which key and why)."""
-
-
-# --- schema -----------------------------------------------------------------------------
-def _is_int(v: Any) -> bool:
-    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
-
-
-def _is_num(v: Any) -> bool:
-    return (isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool)
-            and math.isfinite(float(v)))
-
-
-def _check_int(v, lo=0):
-    return _is_int(v) and v >= lo
-
-
-def _check_nonneg(v):
-    return _is_num(v) and v >= 0
-
-
-def _vector(n: int):
-    def check(v):
-        return isinstance(v, (list, tuple)) and len(v) == n and all(_is_num(x) for x in v)
-    check.__doc__ = f"a list of {n} finite numbers"
-    return check
-
-
-def _rows(n: int):
-    def check(v):
-        if not isinstance(v, (list, tuple)):
-            return False
-        if len(v) == 0:
-            return True
-        try:
-            a = np.asarray(v, dtype=float)
-        except (TypeError, ValueError):
-            return False
-        return a.ndim == 2 and a.shape[1] == n and bool(np.isfinite(a).all()) and not any(
-            isinstance(x, bool) for row in v for x in row)
-    check.__doc__ = f"a list of [{n} numbers] rows"
-    return check
-
-
-def _one_of(choices):
-    def check(v):
-        return isinstance(v, str) and v in choices
-    check.__doc__ = "one of " + "|".join(choices)
-    return check
-
-
-def _seed(v):
-    if isinstance(v, Mapping):  # a SeedSequence: {"entropy": ..., "spawn_key": [...]}
-        return "entropy" in v and _seed(v["entropy"]) and all(_check_int(x) for x in v.get("spawn_key", []))
-    return _check_int(v) or isinstance(v, str) or (isinstance(v, (list, tuple)) and all(_check_int(x) for x in v))
-
-
-_check_int.__doc__ = "a non-negative integer"
-_check_nonneg.__doc__ = "a finite number >= 0"
-_seed.__doc__ = "an integer, a list of integers, a string or {entropy, spawn_key}"
-
-# type -> {key: check}; extra keys are allowed (the owner may extend the contract).
-EVENT_KEYS: dict[str, dict[str, Any]] = {
-    "episode_start": {"episode": _check_int, "scenario": lambda v: isinstance(v, str), "seed": _seed,
-                      "start": _vector(3), "goal": _vector(2), "stamp": _check_int},
-    "collision": {"episode": _check_int, "stamp": _check_int, "with": _one_of(COLLISION_WITH),
-                  "id": lambda v: _check_int(v, -1), "position": _vector(2)},
-    "replan": {"episode": _check_int, "stamp": _check_int, "reason": _one_of(REPLAN_REASONS)},
-    "episode_end": {"episode": _check_int, "stamp": _check_int, "reason": _one_of(END_REASONS),
-                    "time_s": _check_nonneg, "path_m": _check_nonneg, "collisions": _check_int,
-                    "trajectory": _rows(4)},
-    "suite_end": {"episodes": _check_int, "stamp": _check_int},
-}
-# Checked when present (arena_sim.codec treats them as optional too).
-OPTIONAL_KEYS: dict[str, dict[str, Any]] = {"episode_end": {"collision_positions": _rows(2)}}
-EVENT_KEYS["episode_start"]["scenario"].__doc__ = "a string"
-EVENT_KEYS["collision"]["id"].__doc__ = "an integer >= -1"
 
 
 def parse_event(event: Any) -> dict:
     """Validate one event (a dict or its JSON text) against arena.event/1 and return it as a dict.
 
-    Raises ``MalformedEvent`` naming the first problem: bad JSON, not an object, wrong
-    schema, unknown type, a missing key, or a key of the wrong type/value.
+    Raises ``MalformedEvent`` naming the first problem: bad JSON, or a flaw that
+    ``arena_sim.events.validate_event`` finds (not an object, wrong schema, unknown type,
+    a missing key, a key of the wrong type/value).
     """
     if isinstance(event, (bytes, bytearray)):
         event = event.decode("utf-8", errors="replace")
@@ -126,24 +44,7 @@ def parse_event(event: Any) -> dict:
             event = json.loads(event)
         except json.JSONDecodeError as e:
             raise MalformedEvent(f"not valid JSON ({e.msg} at position {e.pos})") from None
-    if not isinstance(event, Mapping):
-        raise MalformedEvent(f"expected a JSON object, got {type(event).__name__}")
-    if event.get("schema") != EVENT_SCHEMA:
-        raise MalformedEvent(f"schema {event.get('schema')!r} is not {EVENT_SCHEMA!r}")
-    etype = event.get("type")
-    if etype not in EVENT_KEYS:
-        raise MalformedEvent(f"unknown type {etype!r} (known: {', '.join(EVENT_KEYS)})")
-    optional = OPTIONAL_KEYS.get(etype, {})
-    for key, check in {**EVENT_KEYS[etype], **optional}.items():
-        if key not in event:
-            if key in optional:
-                continue
-            raise MalformedEvent(f"{etype} event lacks key '{key}'")
-        if not check(event[key]):
-            shown = repr(event[key])
-            shown = shown if len(shown) <= 60 else shown[:57] + "..."
-            raise MalformedEvent(f"{etype} event key '{key}' = {shown} must be {check.__doc__}")
-    return dict(event)
+    return validate_event(event)
 
 
 # --- one episode ------------------------------------------------------------------------

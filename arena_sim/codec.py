@@ -35,6 +35,7 @@ from sensor_msgs.msg import LaserScan, PointCloud2, PointField
 from std_msgs.msg import String
 from visualization_msgs.msg import Marker, MarkerArray
 
+from arena_sim import events
 from arena_sim.errors import ArenaError
 from arena_sim.types import Observation
 
@@ -44,7 +45,7 @@ if TYPE_CHECKING:  # World pulls in scipy (~1 s); only decode_map needs it at ru
 MAP_FRAME = "map"
 BASE_FRAME = "base_link"
 SCAN_FRAME = "base_scan"
-EVENT_SCHEMA = "arena.event/1"
+EVENT_SCHEMA = events.EVENT_SCHEMA
 _NS = 1_000_000_000
 _INT32_MAX = 2**31 - 1
 
@@ -462,79 +463,13 @@ def observation_from_messages(odom: Odometry, scan: LaserScan, goal: PoseStamped
 
 
 # --- events: /arena/events -------------------------------------------------------------
-_REASONS_END = ("goal", "timeout", "stalled", "aborted", "collision")
-_REASONS_REPLAN = ("no_intersection", "off_course", "stuck")
-# Required keys per event type (extra keys are allowed: producers may extend the schema).
-EVENT_KEYS: dict[str, tuple[str, ...]] = {
-    "episode_start": ("episode", "scenario", "seed", "start", "goal", "stamp"),
-    "collision": ("episode", "stamp", "with", "id", "position"),
-    "replan": ("episode", "stamp", "reason"),
-    "episode_end": ("episode", "stamp", "reason", "time_s", "path_m", "collisions", "trajectory"),
-    "suite_end": ("episodes", "stamp"),
-}
-
-
-def _is_int(v: Any) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _is_num(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def _is_vec(v: Any, n: int) -> bool:
-    return isinstance(v, (list, tuple)) and len(v) == n and all(_is_num(a) for a in v)
-
-
 def validate_event(ev: Any) -> dict:
-    """Check an event against schema arena.event/1; return it, or raise MessageError naming the flaw."""
-    if not isinstance(ev, Mapping):
-        raise MessageError(f"event must be a JSON object, got {type(ev).__name__}")
-    if ev.get("schema") != EVENT_SCHEMA:
-        raise MessageError(f"event schema {ev.get('schema')!r} is not '{EVENT_SCHEMA}'")
-    typ = ev.get("type")
-    if typ not in EVENT_KEYS:
-        raise MessageError(f"event type {typ!r} is not one of {', '.join(EVENT_KEYS)}")
-    for key in EVENT_KEYS[typ]:
-        if key not in ev:
-            raise MessageError(f"'{typ}' event is missing key '{key}'")
-
-    def bad(key: str, allowed: str):
-        return MessageError(f"'{typ}' event: key '{key}' = {ev[key]!r} must be {allowed}")
-
-    if not (_is_int(ev["stamp"]) and ev["stamp"] >= 0):
-        raise bad("stamp", "integer nanoseconds >= 0")
-    for key in ("episode", "episodes", "collisions"):
-        if key in EVENT_KEYS[typ] and not (_is_int(ev[key]) and ev[key] >= 0):
-            raise bad(key, "an integer >= 0")
-    if typ == "episode_start":
-        if not _is_vec(ev["start"], 3):
-            raise bad("start", "[x, y, theta]")
-        if not _is_vec(ev["goal"], 2):
-            raise bad("goal", "[x, y]")
-    elif typ == "collision":
-        if ev["with"] not in ("wall", "obstacle"):
-            raise bad("with", "'wall' or 'obstacle'")
-        if not _is_int(ev["id"]):
-            raise bad("id", "an integer (obstacle index, -1 for a wall)")
-        if not _is_vec(ev["position"], 2):
-            raise bad("position", "[x, y]")
-    elif typ == "replan":
-        if ev["reason"] not in _REASONS_REPLAN:
-            raise bad("reason", "one of " + ", ".join(_REASONS_REPLAN))
-    elif typ == "episode_end":
-        if ev["reason"] not in _REASONS_END:
-            raise bad("reason", "one of " + ", ".join(_REASONS_END))
-        for key in ("time_s", "path_m"):
-            if not (_is_num(ev[key]) and ev[key] >= 0):
-                raise bad(key, "a number >= 0")
-        traj = ev["trajectory"]
-        if not (isinstance(traj, list) and all(_is_vec(p, 4) for p in traj)):
-            raise MessageError(f"'{typ}' event: key 'trajectory' must be a list of [t_s, x, y, theta]")
-        cp = ev.get("collision_positions", [])
-        if not (isinstance(cp, list) and all(_is_vec(p, 2) for p in cp)):
-            raise MessageError(f"'{typ}' event: key 'collision_positions' must be a list of [x, y]")
-    return dict(ev)
+    """Check an event against schema arena.event/1 (arena_sim.events); return it, or raise
+    MessageError naming the flaw."""
+    try:
+        return events.validate_event(ev)
+    except events.MalformedEvent as e:
+        raise MessageError(str(e)) from None
 
 
 def _json_default(o: Any):

@@ -56,12 +56,12 @@ def test_json_text_is_accepted():
 
 @pytest.mark.parametrize("bad, fragment", [
     ("{not json", "not valid JSON"),
-    ("[1, 2]", "expected a JSON object"),
+    ("[1, 2]", "must be a JSON object"),
     ({**end(0), "schema": "arena.event/2"}, "schema"),
     ({k: v for k, v in end(0).items() if k != "schema"}, "schema"),
-    ({**end(0), "type": "episode_middle"}, "unknown type"),
-    ({k: v for k, v in end(0).items() if k != "time_s"}, "lacks key 'time_s'"),
-    ({k: v for k, v in end(0).items() if k != "trajectory"}, "lacks key 'trajectory'"),
+    ({**end(0), "type": "episode_middle"}, "event type 'episode_middle'"),
+    ({k: v for k, v in end(0).items() if k != "time_s"}, "missing key 'time_s'"),
+    ({k: v for k, v in end(0).items() if k != "trajectory"}, "missing key 'trajectory'"),
     ({**end(0), "time_s": "40"}, "'time_s'"),
     ({**end(0), "time_s": float("nan")}, "'time_s'"),
     ({**end(0), "path_m": -1.0}, "'path_m'"),
@@ -79,6 +79,10 @@ def test_json_text_is_accepted():
     ({**start(0), "goal": [1.0, None]}, "'goal'"),
     ({**start(0), "seed": {"spawn_key": [1]}}, "'seed'"),
     ({**start(0), "seed": 1.5}, "'seed'"),
+    ({**start(0), "seed": {"entropy": 1, "spawn_key": 5}}, "'seed'"),
+    ({**start(0), "scenario": None}, "'scenario'"),
+    ({**collision(0, 5), "id": -2}, "'id'"),
+    ({**end(0), "trajectory": [["0", "1", "2", "3"]]}, "'trajectory'"),
 ])
 def test_malformed_events_are_logged_skipped_and_the_collector_keeps_running(bad, fragment, caplog):
     with pytest.raises(MalformedEvent, match=fragment.replace("(", r"\(")):

@@ -278,10 +278,27 @@ def test_event_encoding_accepts_numpy_scalars():
     (json.dumps(dict(EVENTS[0], start=[1, 2])), "key 'start'"),
     (json.dumps(dict(EVENTS[3], trajectory=[[0, 1, 2]])), "trajectory"),
     (json.dumps(dict(EVENTS[4], episodes=-1)), "key 'episodes'"),
+    (json.dumps(dict(EVENTS[1], id=-2)), "key 'id'"),
+    (json.dumps(dict(EVENTS[0], seed=1.5)), "key 'seed'"),
+    (json.dumps(dict(EVENTS[0], scenario=5)), "key 'scenario'"),
+    (json.dumps(dict(EVENTS[3], collision_positions=[[1.0]])), "key 'collision_positions'"),
 ])
 def test_malformed_events(text, match):
     with pytest.raises(MessageError, match=match):
         codec.decode_event(String(data=text))
+
+
+@pytest.mark.parametrize("bad", [[1, 2], dict(EVENTS[0], schema="arena.event/0"), dict(EVENTS[2], type="x"),
+                                 {k: v for k, v in EVENTS[3].items() if k != "path_m"}, dict(EVENTS[1], id=-2),
+                                 dict(EVENTS[3], trajectory=[[0, 1, 2]])])
+def test_codec_and_evaluator_core_check_events_alike(bad):
+    """One contract (arena_sim.events): the codec and arena_eval.metrics reject with the same message."""
+    from arena_eval.metrics import MalformedEvent, parse_event
+    with pytest.raises(MessageError) as codec_err:
+        codec.validate_event(bad)
+    with pytest.raises(MalformedEvent) as eval_err:
+        parse_event(bad)
+    assert str(codec_err.value) == str(eval_err.value)
 
 
 def test_message_error_is_an_arena_error_and_nan_events_are_refused():
