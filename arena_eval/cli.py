@@ -31,6 +31,20 @@ def interrupted(out_dir, finished: int) -> int:
     return EXIT_INTERRUPTED
 
 
+def stopped(error: BaseException, out_dir, writer) -> int:
+    """The end of a run that stopped early; returns the exit code.
+
+    Closes the results ``writer`` (if one was opened: finished episodes stay on disk),
+    then prints one line: an ``ArenaError``'s message (exit 2), or for Ctrl-C/SIGTERM
+    (``KeyboardInterrupt``) how many episodes were kept and that --resume continues (130).
+    """
+    if writer is not None:
+        writer.close()
+    if isinstance(error, KeyboardInterrupt):
+        return interrupted(out_dir, writer.finished if writer is not None else 0)
+    return fail(str(error))
+
+
 def progress(total: int, initial: int, desc: str):
     from tqdm import tqdm
     return tqdm(total=total, initial=initial, desc=desc, unit="ep", dynamic_ncols=True, file=sys.stderr)

@@ -79,14 +79,8 @@ def main(argv: list[str] | None = None) -> int:
                 bar.set_postfix(success=f"{successes}/{len(rows)}", refresh=False)
                 bar.update(1)
         summaries = writer.finish() if writer is not None else aggregate(rows)
-    except ArenaError as e:
-        if writer is not None:
-            writer.close()
-        return cli.fail(str(e))
-    except KeyboardInterrupt:
-        if writer is not None:
-            writer.close()
-        return cli.interrupted(args.out, writer.finished if writer is not None else 0)
+    except (ArenaError, KeyboardInterrupt) as e:
+        return cli.stopped(e, args.out, writer)
     print(long_table(summaries))
     if args.out is not None:
         print(f"results in {args.out}/ (episodes.csv, summary.csv, trajectories/)")

@@ -119,14 +119,8 @@ def main(argv: list[str] | None = None) -> int:
                     pool.terminate()
                     pool.join()
         summaries = writer.finish()
-    except ArenaError as e:
-        if writer is not None:
-            writer.close()
-        return cli.fail(str(e))
-    except KeyboardInterrupt:
-        if writer is not None:
-            writer.close()
-        return cli.interrupted(args.out, writer.finished if writer is not None else 0)
+    except (ArenaError, KeyboardInterrupt) as e:
+        return cli.stopped(e, args.out, writer)
     print(long_table(summaries))
     print(f"results in {args.out}/ (episodes.csv, summary.csv, trajectories/)")
     return 0

@@ -109,3 +109,27 @@ def test_no_traceback_from_the_real_entry_point():
                        capture_output=True, text=True, cwd=REPO_ROOT, timeout=120)
     assert p.returncode == 2
     assert p.stderr.strip().splitlines() == [p.stderr.strip()] and "Traceback" not in p.stderr
+
+
+class _Writer:
+    finished = 4
+
+    def __init__(self):
+        self.closed = False
+
+    def close(self):
+        self.closed = True
+
+
+def test_a_stopped_run_closes_its_writer_and_says_why(capsys, tmp_path):
+    from arena_eval import cli
+    from arena_sim.errors import ConfigError
+    w = _Writer()
+    assert cli.stopped(ConfigError("--speed = -1 must be >= 0"), tmp_path, w) == 2 and w.closed
+    one_line_error(capsys, "--speed = -1")
+    w = _Writer()
+    assert cli.stopped(KeyboardInterrupt(), tmp_path, w) == 130 and w.closed
+    err = capsys.readouterr().err
+    assert f"4 finished episodes are in {tmp_path}/episodes.csv" in err and "--resume" in err
+    assert cli.stopped(KeyboardInterrupt(), None, None) == 130
+    assert "nothing was kept" in capsys.readouterr().err
