@@ -52,6 +52,23 @@ def _map_label(map_: str) -> str:
     return (p.parent.name if p.name == "map.yaml" else p.stem) if map_.endswith((".yaml", ".yml")) else map_
 
 
+def _label_axes(axes, xticks, xlabel: str, ylabels) -> None:
+    """The metric panels' common look: ticks at the grid's values, labels, a light grid."""
+    for ax, ylabel in zip(axes, ylabels):
+        ax.set_xticks(xticks)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+
+
+def _save(fig, path: Path) -> Path:
+    """Lay out, write as a 110 dpi PNG and close (pyplot keeps open figures alive)."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    _plt().close(fig)
+    return path
+
+
 def plot_metrics(summary: list[dict], out_dir: Path) -> list[Path]:
     """Fig. 5/6 (a)-(c), (d)-(e): metrics over obstacle count and over obstacle speed, per map."""
     plt = _plt()
@@ -69,20 +86,11 @@ def plot_metrics(summary: list[dict], out_dir: Path) -> list[Path]:
                 for ax, (key, label) in zip(axes, METRICS):
                     ax.plot(xs, [s[key] for _, s in pts], marker="o", color=COLORS[pi % len(COLORS)],
                             alpha=alpha[v], label=f"{planner}, {v:g} m/s")
-        counts = sorted({s["obstacles"] for s in cells})
-        for ax, (_, label) in zip(axes, METRICS):
-            ax.set_xticks(counts)
-            ax.set_xlabel("dynamic obstacles")
-            ax.set_ylabel(label)
-            ax.grid(alpha=0.3)
+        _label_axes(axes, sorted({s["obstacles"] for s in cells}), "dynamic obstacles", [lb for _, lb in METRICS])
         axes[0].set_ylim(-2, 102)
         axes[-1].legend(fontsize=7, loc="best")
         fig.suptitle(f"{_map_label(map_)}: metrics over obstacle count (opacity: obstacle speed)")
-        fig.tight_layout()
-        path = out_dir / f"metrics_{_safe(_map_label(map_))}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        files.append(path)
+        files.append(_save(fig, out_dir / f"metrics_{_safe(_map_label(map_))}.png"))
 
         fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
         for pi, planner in enumerate(planners):
@@ -97,19 +105,11 @@ def plot_metrics(summary: list[dict], out_dir: Path) -> list[Path]:
             color = COLORS[pi % len(COLORS)]
             axes[0].plot(speeds, coll, marker="o", color=color, label=planner)
             axes[1].plot(speeds, times, marker="o", color=color, label=planner)
-        axes[0].set_ylabel("Collisions (all obstacle counts)")
-        axes[1].set_ylabel("Time [s] (lower is better)")
-        for ax in axes:
-            ax.set_xticks(speeds)
-            ax.set_xlabel("obstacle speed [m/s]")
-            ax.grid(alpha=0.3)
+        _label_axes(axes, speeds, "obstacle speed [m/s]",
+                    ["Collisions (all obstacle counts)", "Time [s] (lower is better)"])
         axes[1].legend(fontsize=8)
         fig.suptitle(f"{_map_label(map_)}: metrics over obstacle speed")
-        fig.tight_layout()
-        path = out_dir / f"speeds_{_safe(_map_label(map_))}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        files.append(path)
+        files.append(_save(fig, out_dir / f"speeds_{_safe(_map_label(map_))}.png"))
     return files
 
 
@@ -169,11 +169,7 @@ def plot_trajectories(rows: list[dict], traj_dir: Path, out_dir: Path, robot_rad
         ax.set_ylabel("y [m]")
         ax.legend(loc="upper right", fontsize=8)
         ax.set_title(f"{_map_label(map_)}, {n} obstacles at {v:g} m/s (circles: collisions)")
-        fig.tight_layout()
-        path = out_dir / f"trajectories_{_safe(_map_label(map_))}_o{n}_v{v:g}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        files.append(path)
+        files.append(_save(fig, out_dir / f"trajectories_{_safe(_map_label(map_))}_o{n}_v{v:g}.png"))
     return files
 
 
