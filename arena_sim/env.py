@@ -62,14 +62,20 @@ class EnvParams:
     goal_distance_max: float = param(10.0, 0.1, 1000.0, help="longest straight-line start-goal distance [m]")
     world_episodes: int = param(1, 1, 10**6, help="episodes played on one random world before a new one is drawn")
     obstacle_radius: tuple[float, float] = param((0.2, 0.3), 0.05, 2.0, help="dynamic obstacle radius range [m]")
+    lane_fraction: float = param(0.0, 0.0, 1.0, help="share of the dynamic obstacles that go back and forth on "
+                                 "a straight lane along or across the start-goal line (traffic the robot must "
+                                 "meet head-on or cross); the rest wander randomly")
+    lane_length: tuple[float, float] = param((3.0, 8.0), 0.5, 100.0, help="lane length range [m]")
     sim_threads: int = param(0, 0, 256, help="simulator threads (0: the simulator's choice; results do not depend on it)")
 
     def __post_init__(self):
         if self.goal_distance_min > self.goal_distance_max:
             raise ValueError(f"goal_distance_min ({self.goal_distance_min}) must be <= goal_distance_max "
                              f"({self.goal_distance_max})")
-        if self.obstacle_radius[0] > self.obstacle_radius[1]:
-            raise ValueError(f"key 'obstacle_radius' = {list(self.obstacle_radius)} must be [low, high]")
+        for name in ("obstacle_radius", "lane_length"):
+            lo, hi = getattr(self, name)
+            if lo > hi:
+                raise ValueError(f"key '{name}' = [{lo}, {hi}] must be [low, high] with low <= high")
 
 
 DEFAULT_STAGE = Stage(index=0, obstacles=10, speed=0.2, boxes=3)
@@ -142,7 +148,10 @@ class ArenaWorlds:
                              f"{env.goal_distance_min}-{env.goal_distance_max} m apart (check env/worlds parameters)")
         groups = ()
         if stage.obstacles > 0:
-            groups = (ObstacleGroup(count=stage.obstacles, radius=tuple(env.obstacle_radius), speed=stage.speed),)
+            lanes = self._lanes(world, start, goal, int(round(stage.obstacles * env.lane_fraction)), stage.speed, rng)
+            wander = stage.obstacles - len(lanes)
+            groups = tuple(lanes) + ((ObstacleGroup(count=wander, radius=tuple(env.obstacle_radius),
+                                                    speed=stage.speed),) if wander else ())
         scenario = Scenario(name=f"training_stage_{stage.index}", start=tuple(start), goal=tuple(goal),
                             obstacles=groups, source="<training>")
         self.sim.reset_world(i, np.random.SeedSequence(ss.entropy, spawn_key=ss.spawn_key + (1,)), world=world,
@@ -151,6 +160,38 @@ class ArenaWorlds:
         self.episode_stage[i] = stage.index
         self.episode[i] += 1
         self.world_age[i] += 1
+
+    def _lanes(self, world, start, goal, n: int, speed: float, rng: np.random.Generator) -> list[ObstacleGroup]:
+        """Up to ``n`` one-obstacle groups going back and forth (yoyo) on straight lanes.
+
+        Each lane passes through a random point of the start-goal segment, along it (head-on and
+        overtaking traffic, as in a corridor) or across it at a random angle; the obstacle starts
+        at one end, at a random distance from where the robot will meet it. A lane that would
+        touch a wall, or start within 1 m of the robot, is drawn again, shorter, up to 8 times; then
+        that obstacle wanders instead.
+        """
+        from arena_sim.obstacles import route_clear
+
+        start_xy, goal_xy = np.asarray(start[:2], dtype=float), np.asarray(goal, dtype=float)
+        axis = np.arctan2(*(goal_xy - start_xy)[::-1])
+        lo, hi = self.env.obstacle_radius
+        lanes = []
+        for _ in range(n):
+            for attempt in range(8):  # shorter lanes fit between walls more often
+                meet = start_xy + rng.uniform(0.2, 0.9) * (goal_xy - start_xy)
+                heading = axis if rng.random() < 0.5 else axis + rng.uniform(np.pi / 4, 3 * np.pi / 4)
+                u = np.array([np.cos(heading), np.sin(heading)])
+                length = rng.uniform(*self.env.lane_length) * (1.0 - attempt / 10.0)
+                before = rng.uniform(0.0, length)
+                route = np.stack([meet - before * u, meet + (length - before) * u])
+                if rng.random() < 0.5:
+                    route = route[::-1]
+                if (np.linalg.norm(route[0] - start_xy) >= self.robot.radius + hi + 1.0
+                        and route_clear(world, route, "yoyo", hi)):
+                    lanes.append(ObstacleGroup(count=1, radius=(lo, hi), speed=speed, motion="waypoints",
+                                               waypoints=tuple(map(tuple, route)), mode="yoyo"))
+                    break
+        return lanes
 
     def _start_goal(self, world, free: np.ndarray, rng: np.random.Generator):
         """A start (x, y, theta) and goal (x, y) in the free space, distance within the range, or (None, None)."""

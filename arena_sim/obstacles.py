@@ -181,7 +181,8 @@ def route_position(waypoints: np.ndarray, mode: str, s: float) -> tuple[np.ndarr
     return wps[b].copy(), b, d
 
 
-def _route_ok(world, route: np.ndarray, mode: str, r: float) -> bool:
+def route_clear(world, route: np.ndarray, mode: str, r: float) -> bool:
+    """True when a disc of radius ``r`` [m] following ``route`` (yoyo or loop) never touches a wall."""
     dist, (ox, oy), res = world.distance, world.origin, world.resolution
     if np.any(world.clearance(route) < r + res):
         return False
@@ -229,7 +230,7 @@ def spawn(world, scenario, start_xy, robot_radius: float, rng: np.random.Generat
                 if g.jitter > 0.0:
                     for _ in range(10):
                         cand = base + rng.uniform(-g.jitter, g.jitter, size=2)
-                        if _route_ok(world, cand, g.mode, r):
+                        if route_clear(world, cand, g.mode, r):
                             route = cand
                             break
                 pos, nxt, d = route_position(route, g.mode, j / g.count * _route_length(route, g.mode))

@@ -39,6 +39,8 @@ env:
     goal_distance_max: 10.0
     world_episodes: 1           # a new random world every episode
     obstacle_radius: [0.2, 0.3]
+    lane_fraction: 0.5          # half the obstacles go back and forth on lanes along/across the start-goal line
+    lane_length: [3.0, 8.0]     # m
     sim_threads: 0               # 0: the simulator picks (threads for >= 8 worlds each)
 reward:
   ros__parameters:
