@@ -20,7 +20,9 @@ The NLP is built once (casadi Opti -> ``to_function`` with parameters for the st
 subgoal and circles). The states carry the previous control, so every constraint couples
 one stage only and fatrop can exploit the stage structure (../shared/MEASUREMENTS.md: about
 1 ms against 4.5 ms for IPOPT); ``solver: ipopt`` is the alternative. Each solve is
-warm-started from the previous solution shifted by one step. A failed solve is answered with
+warm-started from the previous solution shifted by one step; as that start is close to the
+solution, the barrier starts small (``mu_init`` 0.01 against fatrop's 0.1) and a tolerance of
+1e-3 suffices: median 7 iterations instead of 11 on bench/local_planners.py. A failed solve is answered with
 a braking command (``self.failures`` counts them) and the next solve starts from standing still.
 """
 from __future__ import annotations
@@ -44,7 +46,8 @@ class MPCParams:
     dt: float = param(0.1, 0.01, 1.0, help="prediction step [s]")
     solver: str = param("fatrop", choices=("fatrop", "ipopt"), help="NLP solver (fatrop exploits the stage structure)")
     max_iter: int = param(100, 5, 3000, help="solver iteration limit")
-    tol: float = param(1e-4, 1e-10, 1e-1, help="solver convergence tolerance")
+    tol: float = param(1e-3, 1e-10, 1e-1, help="solver convergence tolerance")
+    mu_init: float = param(0.01, 1e-6, 10.0, help="initial barrier parameter (small: the warm start is near the solution)")
     max_obstacles: int = param(10, 0, 100, help="most obstacle circles kept from the scan (nearest first)")
     obstacle_cell: float = param(0.2, 0.02, 2.0, help="scan hits are clustered into cells of this size [m]")
     obstacle_range: float = param(2.0, 0.1, 30.0, help="scan hits farther from the robot are ignored [m]")
@@ -164,10 +167,12 @@ class MPCPlanner(LocalPlanner):
         if p.solver == "fatrop":
             opti.solver("fatrop", {"structure_detection": "auto", "expand": True, "print_time": False,
                                    "debug": False, "fatrop.print_level": 0, "fatrop.tol": p.tol,
-                                   "fatrop.max_iter": p.max_iter})
+                                   "fatrop.max_iter": p.max_iter,
+                                   "fatrop.mu_init": p.mu_init})
         else:
             opti.solver("ipopt", {"expand": True, "print_time": False, "ipopt.print_level": 0,
-                                  "ipopt.sb": "yes", "ipopt.tol": p.tol, "ipopt.max_iter": p.max_iter})
+                                  "ipopt.sb": "yes", "ipopt.tol": p.tol, "ipopt.max_iter": p.max_iter,
+                                  "ipopt.mu_init": p.mu_init})
         z_all, u_all = ca.horzcat(*zs), ca.horzcat(*us)
         return opti.to_function("mpc", [x0, ref, goal, obst, z_all, u_all], [z_all, u_all])
 

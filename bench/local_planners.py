@@ -12,6 +12,10 @@ timed in the same process; "cpu med" is the median CPU time per call (less sensi
 processes on a shared machine). drl and cadrl are included when they can be built.
 
     python bench/local_planners.py [--episodes 2] [--episode-s 40] [--repeats 3]
+                                   [--variant 'mpc:tol=1e-4,mu_init=0.1' ...]
+
+``--variant PLANNER:KEY=VALUE,...`` adds a row for the planner with those parameter overrides
+(e.g. the previous settings), timed in the same process as the shipped ones.
 
 Last lines: one ``RESULT <planner>_median_ms=<n> ms`` per planner.
 """
@@ -73,6 +77,23 @@ def one_pass(planner, observations) -> tuple[np.ndarray, np.ndarray]:
     return wall * 1e3, cpu * 1e3
 
 
+def parse_variant(text: str) -> tuple[str, str, dict]:
+    """'mpc:tol=1e-4,mu_init=0.1' -> ('mpc[tol=1e-4,mu_init=0.1]', 'mpc', {'tol': 0.0001, 'mu_init': 0.1})."""
+    name, _, body = text.partition(":")
+    overrides = {}
+    for item in filter(None, body.split(",")):
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--variant {text!r}: expected KEY=VALUE, got {item!r}")
+        for cast in (int, float, str):
+            try:
+                overrides[key.strip()] = cast(value)
+                break
+            except ValueError:
+                continue
+    return f"{name}[{body}]", name, overrides
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=2)
@@ -80,6 +101,8 @@ def main() -> None:
     ap.add_argument("--obstacles", type=int, default=10)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--variant", action="append", default=[], metavar="PLANNER:KEY=VALUE,...",
+                    help="extra row: a planner with parameter overrides (repeatable)")
     args = ap.parse_args()
 
     robot = RobotParams.load()
@@ -88,14 +111,18 @@ def main() -> None:
           f"{args.episodes} x {args.episode_s:.0f} s); load average {os.getloadavg()[0]:.2f} "
           f"on {os.cpu_count()} CPUs")
 
-    results = {}
+    variants = [parse_variant(v) for v in args.variant]
+    rows = []  # each variant right after its planner, so both see about the same load
     for name in ["dwa", "mpc", "teb", "drl", "cadrl"]:
-        if name not in available():
-            continue
+        if name in available():
+            rows += [(name, name, {})] + [v for v in variants if v[1] == name]
+    rows += [v for v in variants if v[1] not in available()]  # make_planner names the unknown one
+    results = {}
+    for label, name, overrides in rows:
         try:
-            planner = make_planner(name, robot)
+            planner = make_planner(name, robot, overrides=overrides or None)
         except (ArenaError, ImportError, OSError) as e:
-            print(f"{name}: skipped ({e})")
+            print(f"{label}: skipped ({e})")
             continue
         cold, _ = one_pass(planner, observations)
         med, p95, cpu_med = [], [], []
@@ -104,14 +131,15 @@ def main() -> None:
             med.append(np.median(t))
             p95.append(np.percentile(t, 95))
             cpu_med.append(np.median(c))
-        results[name] = (statistics.median(med), statistics.median(p95), statistics.median(cpu_med),
+        results[label] = (statistics.median(med), statistics.median(p95), statistics.median(cpu_med),
                          float(np.percentile(cold, 95)), float(cold.max()), planner.failures)
 
     base = results["dwa"][0]
-    print(f"{'planner':8s} {'median ms':>10s} {'p95 ms':>8s} {'cpu med':>8s} {'x dwa':>6s} {'cold p95':>9s} "
+    width = max(8, *(len(k) for k in results))
+    print(f"{'planner':{width}s} {'median ms':>10s} {'p95 ms':>8s} {'cpu med':>8s} {'x dwa':>6s} {'cold p95':>9s} "
           f"{'cold max':>9s} {'failures':>8s}")
     for name, (med, p95, cpu, cold95, cold_max, fails) in results.items():
-        print(f"{name:8s} {med:10.2f} {p95:8.2f} {cpu:8.2f} {med / base:6.2f} {cold95:9.2f} {cold_max:9.1f} "
+        print(f"{name:{width}s} {med:10.2f} {p95:8.2f} {cpu:8.2f} {med / base:6.2f} {cold95:9.2f} {cold_max:9.1f} "
               f"{fails:8d}")
     for name, (med, *_rest) in results.items():
         print(f"RESULT {name}_median_ms={med:.2f} ms")
