@@ -102,7 +102,46 @@ def test_resume_with_a_changed_parameter_logs_the_change(tmp_path):
     train(load_config(cfg_path, {"ppo": {"total_steps": 2 * 64}}), out, progress=False)
     cfg = load_config(out / "config.yaml", {"ppo": {"total_steps": 3 * 64, "learning_rate": 1e-4}})
     train(cfg, out, resume=True, progress=False)
+    # total_steps is logged too: with anneal_lr it changes the learning-rate schedule.
     assert (out / "changes.log").read_text().strip() == \
-        "from update 2 (128 env steps): ppo.learning_rate: 0.00025 -> 0.0001"
+        "from update 2 (128 env steps): ppo.learning_rate: 0.00025 -> 0.0001; ppo.total_steps: 128 -> 192"
     assert load_config(out / "config.yaml").ppo.learning_rate == 1e-4
     assert [r["lr"] for r in _rows(out)] == ["0.00025", "0.00025", "0.0001"]
+
+
+def test_a_second_process_cannot_train_into_a_run_in_use(tmp_path):
+    from arena_planners.drl.train import hold_run_lock
+
+    cfg_path = _write(tmp_path, TINY)
+    out = tmp_path / "run"
+    train(load_config(cfg_path, {"ppo": {"total_steps": 2 * 64}}), out, progress=False)
+    held = hold_run_lock(out)  # as if another trainer were running
+    try:
+        with pytest.raises(ConfigError, match="another process is training into this folder"):
+            train(load_config(out / "config.yaml", {"ppo": {"total_steps": 3 * 64}}), out, resume=True, progress=False)
+    finally:
+        held.close()
+    train(load_config(out / "config.yaml", {"ppo": {"total_steps": 3 * 64}}), out, resume=True, progress=False)
+    assert [r["update"] for r in _rows(out)] == ["1", "2", "3"]
+
+
+def test_ctrl_c_ends_without_a_traceback_and_the_run_resumes(tmp_path):
+    import signal
+    import time
+
+    cfg_path = _write(tmp_path, dict(TINY, ppo=dict(TINY["ppo"], total_steps=10**7)))
+    out = tmp_path / "run"
+    p = subprocess.Popen([sys.executable, "-m", "arena_planners.drl.train", "--config", str(cfg_path), "--out", str(out),
+                          "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not (out / "checkpoint.pt").is_file() and time.monotonic() < deadline and p.poll() is None:
+            time.sleep(0.2)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+    finally:
+        p.kill()
+    assert p.returncode == 130 and "Traceback" not in err and "--resume" in err
+    done = len(_rows(out))
+    train(load_config(out / "config.yaml", {"ppo": {"total_steps": (done + 2) * 64}}), out, resume=True, progress=False)
+    assert len(_rows(out)) >= done

@@ -191,8 +191,35 @@ def episode_seed(seed: int, update: int) -> np.random.SeedSequence:
     return np.random.SeedSequence([int(seed), int(update)])
 
 
+def hold_run_lock(out: Path):
+    """Lock ``out`` for this process (``out/train.lock``, released when the process ends or the
+    file is closed); ConfigError if another process is training into it. Two writers would
+    interleave progress.csv rows and overwrite each other's checkpoints."""
+    import fcntl
+
+    out.mkdir(parents=True, exist_ok=True)
+    f = open(out / "train.lock", "a+")
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.close()
+        raise ConfigError(f"{out}: another process is training into this folder (train.lock is held); "
+                          "stop it first or choose another --out") from None
+    return f
+
+
 def train(cfg: TrainConfig, out: Path, resume: bool = False, progress: bool = True, log=print) -> dict:
     """Run (or resume) a training run into ``out``. Returns the last CSV row as a dict."""
+    out = Path(out)
+    lock = hold_run_lock(out) if (resume or not (out / "progress.csv").exists()) else None
+    try:
+        return _train(cfg, out, resume, progress, log)
+    finally:
+        if lock is not None:
+            lock.close()
+
+
+def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log) -> dict:
     from arena_sim.env import REASONS, ArenaVectorEnv
 
     torch.set_num_threads(cfg.train.torch_threads)
@@ -241,7 +268,7 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress: bool = Tr
         new_cfg = yaml.safe_load(cfg.to_yaml())
         changed = [f"{sec}.{k}: {old_cfg.get(sec, {}).get('ros__parameters', {}).get(k)!r} -> {v!r}"
                    for sec, body in new_cfg.items() for k, v in body["ros__parameters"].items()
-                   if old_cfg.get(sec, {}).get("ros__parameters", {}).get(k) != v and k != "total_steps"]
+                   if old_cfg.get(sec, {}).get("ros__parameters", {}).get(k) != v]
         if changed:
             with open(out / "changes.log", "a", encoding="utf-8") as f:
                 f.write(f"from update {ppo.updates} ({ppo.global_step} env steps): {'; '.join(changed)}\n")
@@ -352,6 +379,10 @@ def main(argv=None) -> int:
     except ArenaError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: {Path(args.out)} keeps the last checkpoint; continue with --resume --out {args.out}",
+              file=sys.stderr)
+        return 130
     if last:
         print(f"done: {last['env_steps']} env steps in {last['time_s'] / 60:.1f} min, stage {last['stage']}, "
               f"last update success {last['success']:.2f}, rolling success {last['rolling_success']:.2f}; "
