@@ -34,6 +34,7 @@ class CellSpec:
     scenario: str | None = None  # explicit scenario YAML (wins over obstacles/speed's shipped one)
     waypoint_mode: str | None = None  # None: as in params/waypoint.yaml
     codec_roundtrip: bool = True
+    planner_params: tuple[tuple[str, object], ...] = ()  # overrides of params/<planner>.yaml, e.g. model_path
 
     @property
     def key(self) -> CellKey:
@@ -58,7 +59,7 @@ class CellRunner:
         self.spec = spec
         robot = RobotParams.load()
         # The planner first: an unknown name fails before the (slower) map and scenario load.
-        self.local_planner = make_planner(spec.planner, robot)
+        self.local_planner = make_planner(spec.planner, robot, overrides=dict(spec.planner_params) or None)
         self.world, self.scenario = resolve_scenario(spec.map, scenario=spec.scenario,
                                                      obstacles=spec.obstacles, speed=spec.speed)
         # With a scenario file and no overrides, report what the scenario holds.

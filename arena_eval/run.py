@@ -2,13 +2,15 @@
 
     python -m arena_eval.run --map office --planner dwa --obstacles 10 --speed 0.2 \
         --episodes 20 --seed 1 [--scenario FILE] [--out DIR] [--resume] \
-        [--waypoint-mode spatial_horizon|subsample] [--cell-index K]
+        [--waypoint-mode spatial_horizon|subsample] [--cell-index K] [--planner-param KEY=VALUE]
 
 ``--map`` is a shipped map's name or the path of any map_server YAML (start and goal are
 then drawn from free space). With ``--out DIR`` it writes DIR/episodes.csv,
 DIR/summary.csv and DIR/trajectories/ (arena_eval.results); ``--resume`` skips the
 episodes already there. ``--cell-index`` selects the seeds of that cell of a suite grid
-(arena_eval.seeds), so one suite cell can be rerun alone. Exit codes: 0 done, 2 bad input
+(arena_eval.seeds), so one suite cell can be rerun alone. ``--planner-param`` overrides a key of
+the planner's parameter file (``--planner drl --planner-param model_path=runs/NAME/model.pt``
+evaluates a model of your own). Exit codes: 0 done, 2 bad input
 (one line on stderr), 130 interrupted (finished episodes stay written).
 """
 from __future__ import annotations
@@ -35,9 +37,27 @@ def build_parser() -> cli.Parser:
     p.add_argument("--cell-index", type=int, default=0, help="cell index in a suite grid, for its seeds (default 0)")
     p.add_argument("--scenario", help="scenario YAML (wins over the shipped obstacles_<N>.yaml)")
     p.add_argument("--waypoint-mode", choices=WAYPOINT_MODES, help="intermediate planner mode (default: params/waypoint.yaml)")
+    p.add_argument("--planner-param", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one key of params/<planner>.yaml (repeatable), e.g. model_path=runs/NAME/model.pt")
     p.add_argument("--out", type=Path, help="results directory (episodes.csv, summary.csv, trajectories/)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out, skipping finished episodes")
     return p
+
+
+def planner_overrides(items: list[str]) -> tuple[tuple[str, object], ...]:
+    """``KEY=VALUE`` strings -> ((key, value), ...), values read as YAML scalars; ConfigError otherwise."""
+    import yaml
+
+    out = []
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"--planner-param {item!r}: expected KEY=VALUE (a key of params/<planner>.yaml)")
+        try:
+            out.append((key.strip(), yaml.safe_load(value) if value.strip() else ""))
+        except yaml.YAMLError:
+            raise ConfigError(f"--planner-param {item!r}: the value is not a YAML scalar") from None
+    return tuple(out)
 
 
 def check_counts(**values) -> None:
@@ -61,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
                      speed=(args.speed if args.speed is not None else 0.0, 0.0))
         spec = CellSpec(planner=args.planner, map=args.map, obstacles=args.obstacles, speed=args.speed,
                         seed=args.seed, cell_index=args.cell_index, scenario=args.scenario,
-                        waypoint_mode=args.waypoint_mode)
+                        waypoint_mode=args.waypoint_mode, planner_params=planner_overrides(args.planner_param))
         runner = CellRunner(spec)
         key = runner.key
         if args.out is not None:

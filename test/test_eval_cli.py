@@ -28,6 +28,11 @@ BASE = ["--episodes", "1", "--obstacles", "1", "--speed", "0.1"]
     (["--map", "empty", "--planner", "dwa", "--speed", "-1"], "--speed = -1"),
     (["--map", "empty", "--planner", "dwa", "--obstacles", "ten"], "invalid int value: 'ten'"),
     (["--map", "empty", "--planner", "dwa", "--waypoint-mode", "psychic"], "invalid choice: 'psychic'"),
+    (["--map", "empty", "--planner", "dwa", "--planner-param", "max_speed"] + BASE, "expected KEY=VALUE"),
+    (["--map", "empty", "--planner", "dwa", "--planner-param", "warp_factor=9"] + BASE, "warp_factor"),
+    (["--map", "empty", "--planner", "drl", "--planner-param", "model_path=/nonexistent/model.pt"] + BASE,
+     "/nonexistent/model.pt: DRL model file not found"),
+    (["--map", "empty", "--planner", "drl", "--planner-param", "num_threads=[1"] + BASE, "not a YAML scalar"),
     (["--map", "empty", "--planner", "dwa", "--resume"], "--resume needs --out"),
     (["--planner", "dwa"], "--map"),
 ])
@@ -133,3 +138,20 @@ def test_a_stopped_run_closes_its_writer_and_says_why(capsys, tmp_path):
     assert f"4 finished episodes are in {tmp_path}/episodes.csv" in err and "--resume" in err
     assert cli.stopped(KeyboardInterrupt(), None, None) == 130
     assert "nothing was kept" in capsys.readouterr().err
+
+
+def test_planner_param_evaluates_a_given_model_file(tmp_path):
+    from arena_planners.drl.planner import DEFAULT_MODEL
+
+    args = ["--map", "empty", "--planner", "drl", "--obstacles", "2", "--speed", "0.1", "--episodes", "1"]
+    assert run.main(args + ["--out", str(tmp_path / "default")]) == 0
+    assert run.main(args + ["--planner-param", f"model_path={DEFAULT_MODEL}", "--out", str(tmp_path / "given")]) == 0
+    rows = [(tmp_path / d / "episodes.csv").read_text() for d in ("default", "given")]
+    assert rows[0] == rows[1] and rows[0].count("\n") == 2
+
+
+def test_planner_param_reaches_the_planner():
+    from arena_eval.cell import CellRunner, CellSpec
+
+    spec = CellSpec("drl", "empty", 1, 0.1, 1, planner_params=run.planner_overrides(["num_threads=2"]))
+    assert CellRunner(spec).local_planner.params.num_threads == 2
