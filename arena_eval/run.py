@@ -23,6 +23,7 @@ from arena_eval.cell import WAYPOINT_MODES, CellRunner, CellSpec
 from arena_eval.metrics import aggregate
 from arena_eval.results import ResultsWriter, episode_row, parse_row
 from arena_eval.tables import long_table
+from arena_planners.base import parse_param_overrides
 from arena_sim.errors import ArenaError, ConfigError
 
 
@@ -42,22 +43,6 @@ def build_parser() -> cli.Parser:
     p.add_argument("--out", type=Path, help="results directory (episodes.csv, summary.csv, trajectories/)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out, skipping finished episodes")
     return p
-
-
-def planner_overrides(items: list[str]) -> tuple[tuple[str, object], ...]:
-    """``KEY=VALUE`` strings -> ((key, value), ...), values read as YAML scalars; ConfigError otherwise."""
-    import yaml
-
-    out = []
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise ConfigError(f"--planner-param {item!r}: expected KEY=VALUE (a key of params/<planner>.yaml)")
-        try:
-            out.append((key.strip(), yaml.safe_load(value) if value.strip() else ""))
-        except yaml.YAMLError:
-            raise ConfigError(f"--planner-param {item!r}: the value is not a YAML scalar") from None
-    return tuple(out)
 
 
 def check_counts(**values) -> None:
@@ -81,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
                      speed=(args.speed if args.speed is not None else 0.0, 0.0))
         spec = CellSpec(planner=args.planner, map=args.map, obstacles=args.obstacles, speed=args.speed,
                         seed=args.seed, cell_index=args.cell_index, scenario=args.scenario,
-                        waypoint_mode=args.waypoint_mode, planner_params=planner_overrides(args.planner_param))
+                        waypoint_mode=args.waypoint_mode, planner_params=parse_param_overrides(args.planner_param))
         runner = CellRunner(spec)
         key = runner.key
         if args.out is not None:

@@ -90,6 +90,8 @@ def build_parser() -> Parser:
     p.add_argument("--map", default="office", help="shipped map name (office, empty) or a map_server YAML path")
     p.add_argument("--scenario", help="scenario YAML (wins over the map's obstacles_<N>.yaml)")
     p.add_argument("--planner", default="dwa", help="local planner name (dwa, ...) or 'none' for your own node")
+    p.add_argument("--planner-param", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one key of params/<planner>.yaml (repeatable), e.g. model_path=runs/NAME/model.pt")
     p.add_argument("--obstacles", type=int, help="dynamic obstacles (default 10, or the --scenario's)")
     p.add_argument("--speed", type=float, help="obstacle speed in m/s (default 0.2, or the --scenario's)")
     p.add_argument("--episodes", type=int, default=20, help="episodes to run (default 20)")
@@ -154,6 +156,10 @@ def check_options(args) -> None:
         if not (PARAMS_DIR / f"{args.planner}.yaml").is_file():
             raise ConfigError(f"--planner '{args.planner}': parameter file {PARAMS_DIR / (args.planner + '.yaml')} "
                               "not found")
+        from arena_planners.base import load_planner_params, parse_param_overrides
+        load_planner_params(args.planner, overrides=dict(parse_param_overrides(args.planner_param)))
+    elif args.planner_param:
+        raise ConfigError("--planner-param needs a --planner (with --planner none your own node has its own parameters)")
     if args.out is not None and (args.out / "episodes.csv").is_file() and not args.resume:
         from arena_eval.results import read_episodes
         if read_episodes(args.out / "episodes.csv"):
@@ -175,6 +181,12 @@ def finished_episodes(args, n_obstacles: int, speed: float) -> list[int]:
     return sorted({k[5] for k in map(row_key, rows) if k[:5] == cell and 0 <= k[5] < args.episodes})
 
 
+def planner_params(args) -> dict:
+    """--planner-param items as ROS parameters of the local-planner node."""
+    from arena_planners.base import parse_param_overrides
+    return dict(parse_param_overrides(getattr(args, "planner_param", [])))
+
+
 def plan_nodes(args, n_obstacles: int, speed: float) -> list[NodeSpec]:
     """The nodes to start, with their parameters; only those whose module is installed."""
     ros = {"use_sim_time": True}
@@ -184,7 +196,7 @@ def plan_nodes(args, n_obstacles: int, speed: float) -> list[NodeSpec]:
     ]
     if args.planner != "none":
         candidates.append(NodeSpec("local_planner", "arena_planners.node", [PARAMS_DIR / f"{args.planner}.yaml"],
-                                   dict(ros, planner=args.planner)))
+                                   dict(ros, planner=args.planner, **planner_params(args))))
     candidates.append(NodeSpec("evaluator", "arena_eval.node", [PARAMS_DIR / "evaluator.yaml"],
                                dict(ros, out_dir=str(args.out), resume=bool(args.resume), planner=args.planner,
                                     map=str(args.map), obstacles=int(n_obstacles), speed=float(speed),

@@ -27,6 +27,9 @@ ROOT = Path(__file__).resolve().parents[1]
     (["--real-time-factor", "0"], "--real-time-factor = 0.0 must be in"),
     (["--resume"], "--resume needs --out"),
     (["--scenario", "/nonexistent/scenario.yaml"], "scenario.yaml"),
+    (["--planner-param", "model_path"], "expected KEY=VALUE"),
+    (["--planner", "drl", "--planner-param", "warp_factor=9"], "warp_factor"),
+    (["--planner", "none", "--planner-param", "num_threads=2"], "--planner-param needs a --planner"),
 ])
 def test_bad_options_are_one_line_errors(capsys, tmp_path, args, match):
     rc = bringup.main(args + ["--out", str(tmp_path / "out")] if "--resume" not in args else args)
@@ -73,6 +76,15 @@ def test_resume_passes_the_cells_finished_episodes_to_the_simulator(tmp_path, ca
     rc = bringup.main(["--map", "empty", "--out", str(out), "--resume"])
     err = capsys.readouterr().err
     assert rc == 2 and err.startswith("error:") and "episodes.csv" in err and err.count("\n") == 1
+
+
+def test_planner_params_reach_the_local_planner_node(tmp_path):
+    args = bringup.build_parser().parse_args(["--map", "empty", "--planner", "drl", "--planner-param",
+                                              "model_path=runs/x/model.pt", "--planner-param", "num_threads=2"])
+    node = [n for n in bringup.plan_nodes(args, 3, 0.1) if n.name == "local_planner"][0]
+    assert node.params["model_path"] == "runs/x/model.pt" and node.params["num_threads"] == 2
+    cmd = bringup.node_command(node)
+    assert 'model_path:="runs/x/model.pt"' in cmd and "num_threads:=2" in cmd
 
 
 def test_parameter_values_stay_typed():
