@@ -21,7 +21,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from arena_eval.metrics import EVENT_SCHEMA
+from arena_sim.events import EVENT_SCHEMA
 from arena_sim.errors import PlanningError
 
 

@@ -22,7 +22,7 @@ from typing import Any, Iterable, Iterator, Mapping
 
 import numpy as np
 
-from arena_sim.events import EVENT_SCHEMA, MalformedEvent, validate_event  # noqa: F401 - EVENT_SCHEMA for producers
+from arena_sim.events import MalformedEvent, validate_event
 
 TIMEOUT_S = 180.0  # the paper's episode limit
 MAX_COLLISIONS = 2  # success needs fewer collisions than this

@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from arena_eval import cli
-from arena_eval.results import EPISODES_CSV, SUMMARY_CSV, TRAJECTORIES, CellKey, parse_row, read_episodes, read_summary
+from arena_eval.results import (EPISODES_CSV, SUMMARY_CSV, TRAJECTORIES, CellKey, merged_summaries, parse_row,
+                                read_episodes, read_summary)
 from arena_sim.errors import ArenaError
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:gray")
@@ -122,8 +123,12 @@ def _load_world(map_: str):
         return None
 
 
-def plot_trajectories(rows: list[dict], traj_dir: Path, out_dir: Path, robot_radius: float | None = None) -> list[Path]:
-    """Fig. 4: per scenario (map, obstacles, speed) every planner's trajectories and collisions."""
+def plot_trajectories(rows: list[dict], traj_dir: Path | list[Path], out_dir: Path,
+                      robot_radius: float | None = None) -> list[Path]:
+    """Fig. 4: per scenario (map, obstacles, speed) every planner's trajectories and collisions.
+
+    ``traj_dir``: the trajectories folder, or several (results merged from several runs)."""
+    traj_dirs = [traj_dir] if isinstance(traj_dir, (str, Path)) else list(traj_dir)
     plt = _plt()
     from matplotlib.patches import Circle
     if robot_radius is None:
@@ -150,9 +155,11 @@ def plot_trajectories(rows: list[dict], traj_dir: Path, out_dir: Path, robot_rad
             labelled = False
             for r in (r for r in cell_rows if r["planner"] == planner):
                 key = CellKey(r["planner"], r["map"], r["obstacles"], r["speed"], r["seed"])
-                f = traj_dir / f"{key.slug}_ep{r['episode']}.json"
-                if not f.is_file():
+                found = [d / f"{key.slug}_ep{r['episode']}.json" for d in traj_dirs]
+                found = [f for f in found if Path(f).is_file()]
+                if not found:
                     continue
+                f = found[0]
                 doc = json.loads(f.read_text(encoding="utf-8"))
                 traj = np.asarray(doc["trajectory"], dtype=float).reshape(-1, 4)
                 ax.plot(traj[:, 1], traj[:, 2], color=color, alpha=alpha, lw=1.0,
@@ -173,24 +180,29 @@ def plot_trajectories(rows: list[dict], traj_dir: Path, out_dir: Path, robot_rad
     return files
 
 
-def make_plots(results_dir: str | Path) -> list[Path]:
-    """Every plot of a results directory; returns the PNG paths. Raises ArenaError without results."""
-    d = Path(results_dir)
-    if not (d / EPISODES_CSV).is_file():
-        raise ArenaError(f"{d}: no {EPISODES_CSV} (not a results directory)")
-    summary = read_summary(d / SUMMARY_CSV)
-    rows = [parse_row(r) for r in read_episodes(d / EPISODES_CSV)]
-    out = d / "plots"
-    out.mkdir(exist_ok=True)
-    return plot_metrics(summary, out) + plot_trajectories(rows, d / TRAJECTORIES, out)
+def make_plots(results_dir: str | Path | list, out: str | Path | None = None) -> list[Path]:
+    """Every plot of one results directory, or of several merged (e.g. one run per planner);
+    PNGs into ``out`` (default: the first directory's plots/). Returns the PNG paths.
+    Raises ArenaError without results or when two directories hold the same cell."""
+    dirs = [Path(results_dir)] if isinstance(results_dir, (str, Path)) else [Path(d) for d in results_dir]
+    for d in dirs:
+        if not (d / EPISODES_CSV).is_file():
+            raise ArenaError(f"{d}: no {EPISODES_CSV} (not a results directory)")
+    summary = merged_summaries([read_summary(d / SUMMARY_CSV) for d in dirs], dirs)
+    rows = [parse_row(r) for d in dirs for r in read_episodes(d / EPISODES_CSV)]
+    out = Path(out) if out is not None else dirs[0] / "plots"
+    out.mkdir(parents=True, exist_ok=True)
+    return plot_metrics(summary, out) + plot_trajectories(rows, [d / TRAJECTORIES for d in dirs], out)
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = cli.Parser(prog="python -m arena_eval.plots", description="Plots of a results directory into DIR/plots/.")
-    p.add_argument("dir", type=Path, help="results directory written by arena_eval.run or arena_eval.suite")
+    p = cli.Parser(prog="python -m arena_eval.plots", description="Plots of results directories into DIR/plots/.")
+    p.add_argument("dir", type=Path, nargs="+",
+                   help="results directory written by arena_eval.run or arena_eval.suite (several: merged)")
+    p.add_argument("--out", type=Path, help="folder for the PNGs (default: the first directory's plots/)")
     args = p.parse_args(argv)
     try:
-        files = make_plots(args.dir)
+        files = make_plots(args.dir, args.out)
     except ArenaError as e:
         return cli.fail(str(e))
     for f in files:

@@ -24,7 +24,7 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Any, Iterable, Sequence
 
 from arena_eval.metrics import CellSummary, EpisodeRecord, aggregate
 from arena_sim.errors import ArenaError
@@ -161,6 +161,23 @@ def read_summary(path: str | Path) -> list[dict]:
                             "collisions": int(r["collisions"]), "replans_mean": float(r["replans_mean"])})
             except (TypeError, ValueError):
                 raise ResultsError(f"{path}: line {n} is not a valid summary row") from None
+    return out
+
+
+def merged_summaries(parts: list[list[dict]], sources: list) -> list[dict]:
+    """Summary rows of several results (e.g. one run per planner) as one list, in order.
+
+    ResultsError when two sources hold the same cell (planner, map, obstacles, speed): which one
+    to show would be a guess."""
+    seen: dict[tuple, Any] = {}
+    out = []
+    for rows, src in zip(parts, sources):
+        for r in rows:
+            key = (r["planner"], r["map"], r["obstacles"], r["speed"])
+            if key in seen:
+                raise ResultsError(f"cell {'/'.join(map(str, key))} is in both {seen[key]} and {src}")
+            seen[key] = src
+            out.append(r)
     return out
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from arena_eval import cli
-from arena_eval.results import SUMMARY_CSV, read_summary
+from arena_eval.results import SUMMARY_CSV, merged_summaries, read_summary
 from arena_sim.errors import ArenaError
 
 
@@ -118,20 +118,20 @@ def compare_table(a: Iterable[Any], b: Iterable[Any], label_a: str = "A", label_
 
 def main(argv: list[str] | None = None) -> int:
     p = cli.Parser(prog="python -m arena_eval.tables", description="Markdown tables of a results directory.")
-    p.add_argument("path", type=Path, help="results directory (or its summary.csv)")
+    p.add_argument("path", type=Path, nargs="+", help="results directory (or its summary.csv); several are merged")
     p.add_argument("--long", action="store_true", help="one row per cell instead of the paper's layout")
-    p.add_argument("--compare", type=Path, help="a second results directory to set side by side")
+    p.add_argument("--compare", type=Path, help="a second results directory to set side by side (same planners)")
     args = p.parse_args(argv)
 
     def load(path: Path):
         return read_summary(path / SUMMARY_CSV if path.is_dir() else path)
     try:
-        summaries = load(args.path)
+        summaries = merged_summaries([load(path) for path in args.path], args.path)
         other = load(args.compare) if args.compare is not None else None
     except ArenaError as e:
         return cli.fail(str(e))
     if other is not None:
-        print(compare_table(summaries, other, args.path.name, args.compare.name))
+        print(compare_table(summaries, other, "+".join(path.name for path in args.path), args.compare.name))
     else:
         print(long_table(summaries) if args.long else paper_tables(summaries))
     return 0

@@ -10,6 +10,7 @@ import pytest
 
 from arena_eval import plots, run, suite
 from arena_eval.results import read_episodes
+from arena_sim.errors import ArenaError
 from arena_sim.params import REPO_ROOT
 
 # 6 m across the empty map while one obstacle crosses the straight line between start and goal.
@@ -106,6 +107,13 @@ def test_parallel_suite_equals_serial_suite_and_plots(tmp_path):
     assert names == ["metrics_empty.png", "speeds_empty.png", "trajectories_empty_o1_v0.1.png",
                      "trajectories_empty_o1_v0.2.png"]
     assert all(p.stat().st_size > 10_000 for p in pngs)
+    # Several directories merge (one planner each); the trajectories come from each one's folder.
+    from test_eval_results import _as_planner
+    _as_planner(serial, tmp_path / "mpc", "mpc")
+    merged = plots.make_plots([serial, tmp_path / "mpc"], tmp_path / "figs")
+    assert sorted(p.name for p in merged) == names and all(p.parent == tmp_path / "figs" for p in merged)
+    with pytest.raises(ArenaError, match="is in both"):
+        plots.make_plots([serial, parallel], tmp_path / "figs2")
 
 
 def test_sigterm_stops_a_parallel_suite_and_its_workers(tmp_path):

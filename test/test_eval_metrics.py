@@ -6,9 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from arena_eval.metrics import EVENT_SCHEMA, EpisodeCollector, MalformedEvent, aggregate, is_success, parse_event
+from arena_eval.metrics import EpisodeCollector, MalformedEvent, aggregate, is_success, parse_event
 from arena_eval.seeds import episode_seed
 from arena_sim.errors import ConfigError
+from arena_sim.events import EVENT_SCHEMA
 
 
 def start(ep, stamp=0):

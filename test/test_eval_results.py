@@ -157,3 +157,31 @@ def test_a_header_only_file_needs_no_resume_and_a_bad_summary_is_one_line(tmp_pa
     (tmp_path / "summary.csv").write_text(",".join(SUMMARY_COLUMNS) + "\ndwa,office,5,fast,1,1,1,1,1,1\n")
     with pytest.raises(ResultsError, match="line 2 is not a valid summary row"):
         read_summary(tmp_path / "summary.csv")
+
+
+def _as_planner(src, dst, planner):
+    """A copy of results directory ``src`` whose rows belong to ``planner`` instead of dwa."""
+    dst.mkdir()
+    for name in ("summary.csv", "episodes.csv"):
+        lines = (src / name).read_text().splitlines()
+        (dst / name).write_text("\n".join([lines[0]] + [planner + ln[3:] for ln in lines[1:]]) + "\n")
+    (dst / "trajectories").mkdir()
+    for f in (src / "trajectories").glob("dwa_*.json"):
+        (dst / "trajectories" / (planner + f.name[3:])).write_text(f.read_text().replace('"dwa"', f'"{planner}"'))
+
+
+def test_tables_merge_several_results_directories_and_refuse_a_cell_twice(tmp_path, capsys):
+    from arena_eval import tables
+    from arena_eval.results import merged_summaries
+    a = tmp_path / "a"
+    a.mkdir()
+    run_all(a)
+    _as_planner(a, tmp_path / "b", "mpc")
+    merged = merged_summaries([read_summary(a / "summary.csv"), read_summary(tmp_path / "b" / "summary.csv")], "ab")
+    assert [r["planner"] for r in merged] == ["dwa"] * len(CELLS) + ["mpc"] * len(CELLS)
+    assert tables.main([str(a), str(tmp_path / "b")]) == 0
+    out = capsys.readouterr().out
+    assert "| 0.1 m/s | dwa | 31.5 | 10.19 | 3 | 100.0 |" in out and "|  | mpc | 31.5 | 10.19 | 3 | 100.0 |" in out
+    assert tables.main([str(a), str(a)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "is in both" in err
