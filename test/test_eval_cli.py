@@ -107,6 +107,12 @@ def test_shipped_suites_load():
     assert [(c.map, c.obstacles, c.speed, c.cell_index) for c in suite.grid(quick)] == [
         (c.map, c.obstacles, c.speed, c.cell_index) for c in cells if c.planner == "dwa"]
     assert [c.cell_index for c in suite.grid(sub)] == [c.cell_index for c in suite.grid(quick)]
+    # The other planners' quick grids meet exactly DWA's episodes.
+    for name, planners in (("suite_mpc_teb_quick.yaml", ("mpc", "teb")), ("suite_drl_quick.yaml", ("drl",))):
+        other = suite.SuiteParams.load(REPO_ROOT / "params" / name)
+        assert other.planners == planners and (other.seed, other.episodes) == (quick.seed, quick.episodes)
+        assert sorted({(c.map, c.obstacles, c.speed, c.cell_index) for c in suite.grid(other)}) == sorted(
+            (c.map, c.obstacles, c.speed, c.cell_index) for c in suite.grid(quick))
 
 
 def test_no_traceback_from_the_real_entry_point():
