@@ -125,19 +125,23 @@ def test_a_second_process_cannot_train_into_a_run_in_use(tmp_path):
     assert [r["update"] for r in _rows(out)] == ["1", "2", "3"]
 
 
-def test_ctrl_c_ends_without_a_traceback_and_the_run_resumes(tmp_path):
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_ctrl_c_or_sigterm_ends_without_a_traceback_and_the_run_resumes(tmp_path, sig):
     import signal
     import time
 
     cfg_path = _write(tmp_path, dict(TINY, ppo=dict(TINY["ppo"], total_steps=10**7)))
     out = tmp_path / "run"
+    # Started as a background job of a non-interactive shell is: with SIGINT ignored.
     p = subprocess.Popen([sys.executable, "-m", "arena_planners.drl.train", "--config", str(cfg_path), "--out", str(out),
-                          "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                          "--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
     try:
-        deadline = time.monotonic() + 120
+        deadline = time.monotonic() + 240
         while not (out / "checkpoint.pt").is_file() and time.monotonic() < deadline and p.poll() is None:
             time.sleep(0.2)
-        p.send_signal(signal.SIGINT)
+        assert (out / "checkpoint.pt").is_file(), p.stderr.read() if p.poll() is not None else "no checkpoint"
+        p.send_signal(getattr(signal, sig))
         _, err = p.communicate(timeout=60)
     finally:
         p.kill()

@@ -18,9 +18,11 @@ import argparse
 import csv
 import math
 import os
+import signal
 import sys
+import threading
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -191,6 +193,14 @@ def episode_seed(seed: int, update: int) -> np.random.SeedSequence:
     return np.random.SeedSequence([int(seed), int(update)])
 
 
+STOP = threading.Event()  # set by stop_on_signals' handler
+
+
+def _check_stop() -> None:
+    if STOP.is_set():
+        raise KeyboardInterrupt
+
+
 def hold_run_lock(out: Path):
     """Lock ``out`` for this process (``out/train.lock``, released when the process ends or the
     file is closed); ConfigError if another process is training into it. Two writers would
@@ -302,6 +312,7 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log) -> di
             stats.clear()
 
             def on_step(reward, term, trunc, info):
+                _check_stop()
                 stats.on_step(reward, term, trunc, info, step=ppo.global_step)
                 envs.set_stage(curriculum.stage)
 
@@ -390,5 +401,18 @@ def main(argv=None) -> int:
     return 0
 
 
+def stop_on_signals() -> None:
+    """Ctrl-C (SIGINT) and SIGTERM end training the same way: the last checkpoint stays and
+    ``--resume`` continues. Installed explicitly because a background job of a non-interactive
+    shell inherits SIGINT as ignored, and Python then never raises KeyboardInterrupt. The
+    handler only sets STOP; the loop raises KeyboardInterrupt at its next step, since an
+    exception raised in a signal handler can land in a finaliser, where Python drops it."""
+    def handler(signum, frame):
+        STOP.set()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, handler)
+
+
 if __name__ == "__main__":
+    stop_on_signals()
     sys.exit(main())
