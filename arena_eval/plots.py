@@ -128,7 +128,7 @@ def plot_trajectories(rows: list[dict], traj_dir: Path | list[Path], out_dir: Pa
     """Fig. 4: per scenario (map, obstacles, speed) every planner's trajectories and collisions.
 
     ``traj_dir``: the trajectories folder, or several (results merged from several runs)."""
-    traj_dirs = [traj_dir] if isinstance(traj_dir, (str, Path)) else list(traj_dir)
+    traj_dirs = [Path(traj_dir)] if isinstance(traj_dir, (str, Path)) else [Path(d) for d in traj_dir]
     plt = _plt()
     from matplotlib.patches import Circle
     if robot_radius is None:
@@ -155,11 +155,10 @@ def plot_trajectories(rows: list[dict], traj_dir: Path | list[Path], out_dir: Pa
             labelled = False
             for r in (r for r in cell_rows if r["planner"] == planner):
                 key = CellKey(r["planner"], r["map"], r["obstacles"], r["speed"], r["seed"])
-                found = [d / f"{key.slug}_ep{r['episode']}.json" for d in traj_dirs]
-                found = [f for f in found if Path(f).is_file()]
-                if not found:
+                name = f"{key.slug}_ep{r['episode']}.json"
+                f = next((d / name for d in traj_dirs if (d / name).is_file()), None)
+                if f is None:
                     continue
-                f = found[0]
                 doc = json.loads(f.read_text(encoding="utf-8"))
                 traj = np.asarray(doc["trajectory"], dtype=float).reshape(-1, 4)
                 ax.plot(traj[:, 1], traj[:, 2], color=color, alpha=alpha, lw=1.0,

@@ -184,7 +184,7 @@ def finished_episodes(args, n_obstacles: int, speed: float) -> list[int]:
 def planner_params(args) -> dict:
     """--planner-param items as ROS parameters of the local-planner node."""
     from arena_planners.base import parse_param_overrides
-    return dict(parse_param_overrides(getattr(args, "planner_param", [])))
+    return dict(parse_param_overrides(args.planner_param))
 
 
 def plan_nodes(args, n_obstacles: int, speed: float) -> list[NodeSpec]:

@@ -39,6 +39,7 @@ from arena_planners.drl.subgoals import BatchedWaypoints
 from arena_planners.drl.worlds import WorldParams, random_world
 from arena_sim.episodes import largest_component
 from arena_sim.errors import ArenaError, PlanningError
+from arena_sim.obstacles import route_clear
 from arena_sim.params import param
 from arena_sim.scenario import ObstacleGroup, Scenario
 from arena_sim.simulation import GOAL, REASONS as SIM_REASONS, BatchedSimulation, SimParams, as_seed_sequence
@@ -170,8 +171,6 @@ class ArenaWorlds:
         touch a wall, or start within 1 m of the robot, is drawn again, shorter, up to 8 times; then
         that obstacle wanders instead.
         """
-        from arena_sim.obstacles import route_clear
-
         start_xy, goal_xy = np.asarray(start[:2], dtype=float), np.asarray(goal, dtype=float)
         axis = np.arctan2(*(goal_xy - start_xy)[::-1])
         lo, hi = self.env.obstacle_radius
