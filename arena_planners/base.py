@@ -117,13 +117,15 @@ def parse_param_overrides(items: list[str], option: str = "--planner-param") -> 
     """
     import yaml
 
+    from arena_sim.params import parse_scalar
+
     out = []
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
             raise ConfigError(f"{option} {item!r}: expected KEY=VALUE (a key of params/<planner>.yaml)")
         try:
-            out.append((key.strip(), yaml.safe_load(value) if value.strip() else ""))
+            out.append((key.strip(), parse_scalar(value)))
         except yaml.YAMLError:
             raise ConfigError(f"{option} {item!r}: the value is not a YAML scalar") from None
     return tuple(out)

@@ -38,6 +38,20 @@ def read_yaml(path: str | Path, what: str = "file") -> Any:
         raise ConfigError(f"{path}: not valid YAML{where}: {getattr(e, 'problem', e)}") from None
 
 
+def parse_scalar(text: str) -> Any:
+    """A value given on a command line (``--set``, ``--planner-param``), read as YAML; a
+    number YAML 1.1 leaves as a string (``1e-4``: no dot) is read as a number, so ``tol=1e-4``
+    means what it says. yaml.YAMLError for text that is not YAML."""
+    value = yaml.safe_load(text) if text.strip() else ""
+    if isinstance(value, str) and value == text.strip():  # unquoted
+        for cast in (int, float):
+            try:
+                return cast(value)
+            except ValueError:
+                pass
+    return value
+
+
 def node_section(path: str | Path, node_name: str) -> dict:
     """The ``ros__parameters`` mapping of ``node_name`` in a ROS 2 parameter file."""
     data = read_yaml(path, "parameter file")

@@ -30,7 +30,7 @@ import numpy as np
 
 from arena_eval.episode import run_episode
 from arena_planners.astar import AStarParams, AStarPlanner
-from arena_planners.base import available, make_planner
+from arena_planners.base import available, make_planner, parse_param_overrides
 from arena_sim.errors import ArenaError
 from arena_sim.scenario import resolve_scenario
 from arena_sim.simulation import SimParams, Simulation
@@ -80,17 +80,10 @@ def one_pass(planner, observations) -> tuple[np.ndarray, np.ndarray]:
 def parse_variant(text: str) -> tuple[str, str, dict]:
     """'mpc:tol=1e-4,mu_init=0.1' -> ('mpc[tol=1e-4,mu_init=0.1]', 'mpc', {'tol': 0.0001, 'mu_init': 0.1})."""
     name, _, body = text.partition(":")
-    overrides = {}
-    for item in filter(None, body.split(",")):
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise SystemExit(f"--variant {text!r}: expected KEY=VALUE, got {item!r}")
-        for cast in (int, float, str):
-            try:
-                overrides[key.strip()] = cast(value)
-                break
-            except ValueError:
-                continue
+    try:
+        overrides = dict(parse_param_overrides([i for i in body.split(",") if i], "--variant"))
+    except ArenaError as e:
+        raise SystemExit(str(e)) from None
     return f"{name}[{body}]", name, overrides
 
 

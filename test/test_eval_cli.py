@@ -162,3 +162,5 @@ def test_planner_param_reaches_the_planner():
 
     spec = CellSpec("drl", "empty", 1, 0.1, 1, planner_params=parse_param_overrides(["num_threads=2"]))
     assert CellRunner(spec).local_planner.params.num_threads == 2
+    from arena_planners.base import load_planner_params
+    assert load_planner_params("mpc", overrides=dict(parse_param_overrides(["tol=1e-4"]))).tol == 1e-4

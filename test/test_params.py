@@ -2,6 +2,7 @@
 from dataclasses import dataclass
 
 import pytest
+import yaml
 
 from arena_sim.errors import ConfigError
 from arena_sim.params import from_mapping, load_params, param
@@ -80,3 +81,15 @@ def test_bad_files(tmp_path, text, words):
 def test_missing_file(tmp_path):
     with pytest.raises(ConfigError, match="not found"):
         load_params(Demo, tmp_path / "nope.yaml", "demo")
+
+
+def test_command_line_values_read_as_yaml_with_numbers_as_numbers():
+    from arena_sim.params import parse_scalar
+
+    assert parse_scalar("1e-4") == 1e-4 and isinstance(parse_scalar("1e-4"), float)  # YAML 1.1 says str
+    assert parse_scalar("'1e-4'") == "1e-4"  # quoted: a string
+    assert parse_scalar("2") == 2 and isinstance(parse_scalar("2"), int)
+    assert parse_scalar("runs/x/model.pt") == "runs/x/model.pt"
+    assert parse_scalar("true") is True and parse_scalar("[1, 2]") == [1, 2] and parse_scalar("") == ""
+    with pytest.raises(yaml.YAMLError):
+        parse_scalar("[1")

@@ -35,7 +35,7 @@ from arena_planners.drl.ppo import PPO, PPOParams
 from arena_planners.drl.reward import RewardParams
 from arena_planners.drl.worlds import WorldParams
 from arena_sim.errors import ArenaError, ConfigError
-from arena_sim.params import PARAMS_DIR, from_mapping, param, read_yaml, to_mapping
+from arena_sim.params import PARAMS_DIR, from_mapping, param, parse_scalar, read_yaml, to_mapping
 from arena_sim.types import RobotParams
 
 DEFAULT_CONFIG = PARAMS_DIR / "drl_train.yaml"
@@ -378,7 +378,7 @@ def main(argv=None) -> int:
             if not sep or not dot or section not in dict(SECTIONS, env=None):
                 raise ConfigError(f"--set {item!r}: expected SECTION.KEY=VALUE with SECTION one of "
                                   f"{', '.join(dict(SECTIONS, env=None))}")
-            overrides.setdefault(section, {})[name] = yaml.safe_load(value)
+            overrides.setdefault(section, {})[name] = parse_scalar(value)
         if args.resume:
             cfg_path = Path(args.out) / "config.yaml"
             if not cfg_path.is_file():
