@@ -94,6 +94,8 @@ def test_cli_reports_errors_in_one_line(tmp_path):
     assert r.returncode == 2 and r.stderr.strip().count("\n") == 0 and "not found" in r.stderr
     r = run("--out", str(tmp_path / "none"), "--resume")
     assert r.returncode == 2 and "no config of the run to resume" in r.stderr
+    r = run("--out", str(tmp_path / "o"), "--set", "ppo.gamma=[1")
+    assert r.returncode == 2 and r.stderr.strip().count("\n") == 0 and "the value is not YAML" in r.stderr
 
 
 def test_resume_with_a_changed_parameter_logs_the_change(tmp_path):

@@ -378,7 +378,10 @@ def main(argv=None) -> int:
             if not sep or not dot or section not in dict(SECTIONS, env=None):
                 raise ConfigError(f"--set {item!r}: expected SECTION.KEY=VALUE with SECTION one of "
                                   f"{', '.join(dict(SECTIONS, env=None))}")
-            overrides.setdefault(section, {})[name] = parse_scalar(value)
+            try:
+                overrides.setdefault(section, {})[name] = parse_scalar(value)
+            except yaml.YAMLError:
+                raise ConfigError(f"--set {item!r}: the value is not YAML") from None
         if args.resume:
             cfg_path = Path(args.out) / "config.yaml"
             if not cfg_path.is_file():
