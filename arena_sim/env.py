@@ -36,7 +36,7 @@ from arena_planners.drl.curriculum import Stage
 from arena_planners.drl.observation import action_to_command, observation_vector
 from arena_planners.drl.reward import RewardParams, reward_terms, total
 from arena_planners.drl.subgoals import BatchedWaypoints
-from arena_planners.drl.worlds import WorldParams, random_world
+from arena_planners.drl.worlds import Corridor, WorldParams, corridor_world, random_world
 from arena_sim.episodes import largest_component
 from arena_sim.errors import ArenaError, PlanningError
 from arena_sim.obstacles import route_clear
@@ -113,6 +113,7 @@ class ArenaWorlds:
         self.episode_stage = np.zeros(self.n, dtype=np.int64)
         self._worlds = [None] * self.n
         self._free: list[np.ndarray | None] = [None] * self.n
+        self._corridors: list[Corridor | None] = [None] * self.n
         self.subgoal = np.zeros((self.n, 2))
         s = self.env.scan_size
         low = np.concatenate([np.zeros(s), [0.0, -np.pi]]).astype(np.float32)
@@ -134,13 +135,22 @@ class ArenaWorlds:
         stage, env, radius = self.stage, self.env, self.robot.radius
         for _attempt in range(20):
             if self._worlds[i] is None or self.world_age[i] >= env.world_episodes:
-                world = random_world(self.world_params, rng, boxes=stage.boxes, walls_max=stage.walls)
+                corridor = None
+                p_corridor = self.world_params.corridor_probability
+                if p_corridor > 0 and rng.random() < p_corridor:  # no draw at 0: old runs stay reproducible
+                    world, corridor = corridor_world(self.world_params, rng, boxes=stage.boxes)
+                else:
+                    world = random_world(self.world_params, rng, boxes=stage.boxes, walls_max=stage.walls)
                 free = np.flatnonzero(largest_component(world, radius).ravel())
                 if free.size < 2:
                     continue
                 self._worlds[i], self._free[i], self.world_age[i] = world, free, 0
-            world, free = self._worlds[i], self._free[i]
-            start, goal = self._start_goal(world, free, rng)
+                self._corridors[i] = corridor
+            world, free, corridor = self._worlds[i], self._free[i], self._corridors[i]
+            if corridor is None:
+                start, goal = self._start_goal(world, free, rng)
+            else:
+                start, goal = self._room_to_room(world, free, corridor, rng)
             if start is not None:
                 break
             self._worlds[i] = None  # no pair at that distance in this world: draw another
@@ -149,8 +159,12 @@ class ArenaWorlds:
                              f"{env.goal_distance_min}-{env.goal_distance_max} m apart (check env/worlds parameters)")
         groups = ()
         if stage.obstacles > 0:
-            lanes = self._lanes(world, start, goal, int(round(stage.obstacles * env.lane_fraction)), stage.speed, rng)
-            wander = stage.obstacles - len(lanes)
+            n_lanes = int(round(stage.obstacles * env.lane_fraction))
+            if corridor is None:
+                lanes = self._lanes(world, start, goal, n_lanes, stage.speed, rng)
+            else:
+                lanes = self._corridor_lanes(corridor, n_lanes, stage.speed, rng)
+            wander = stage.obstacles - sum(g.count for g in lanes)
             groups = tuple(lanes) + ((ObstacleGroup(count=wander, radius=tuple(env.obstacle_radius),
                                                     speed=stage.speed),) if wander else ())
         scenario = Scenario(name=f"training_stage_{stage.index}", start=tuple(start), goal=tuple(goal),
@@ -191,6 +205,49 @@ class ArenaWorlds:
                                                waypoints=tuple(map(tuple, route)), mode="yoyo"))
                     break
         return lanes
+
+    def _corridor_lanes(self, corridor: Corridor, n: int, speed: float, rng: np.random.Generator) -> list[ObstacleGroup]:
+        """``n`` obstacles going back and forth along a corridor world's corridor on one to three
+        lanes at random offsets (the office pattern: traffic the robot meets head-on or overtakes
+        on its way along the corridor), each lane's obstacles spread along it."""
+        if n <= 0:
+            return []
+        lo, hi = self.env.obstacle_radius
+        size, b = self.world_params.size, self.world_params.border
+        half = max(corridor.width / 2 - hi - 0.05, 0.0)  # lane offsets that keep the obstacle off the walls
+        k = int(min(rng.integers(1, 4), n))
+        groups = []
+        for lane, count in enumerate(np.bincount(np.arange(n) % k, minlength=k)):
+            across = corridor.centre + rng.uniform(-half, half)
+            a0, a1 = b + hi + 0.05 + rng.uniform(0.0, 1.5), size - b - hi - 0.05 - rng.uniform(0.0, 1.5)
+            route = ((a0, across), (a1, across))
+            if corridor.vertical:
+                route = tuple((y, x) for x, y in route)
+            if rng.random() < 0.5:
+                route = route[::-1]
+            groups.append(ObstacleGroup(count=int(count), radius=(lo, hi), speed=speed, motion="waypoints",
+                                        waypoints=route, mode="yoyo"))
+        return groups
+
+    def _room_to_room(self, world, free: np.ndarray, corridor: Corridor, rng: np.random.Generator):
+        """Start in a room near one end of the corridor and goal in a room on the other side near
+        the other end (as in the office map), so the way runs along the corridor (or (None, None)
+        when such a room is not reachable)."""
+        h, w = world.shape
+        iy, ix = np.divmod(free, w)
+        xy = world.cell_to_world(np.stack([ix, iy], axis=1))
+        along, across = (xy[:, 1], xy[:, 0]) if corridor.vertical else (xy[:, 0], xy[:, 1])
+        size, off = self.world_params.size, corridor.width / 2 + self.world_params.wall_thickness + 0.3
+        side = 1.0 if rng.random() < 0.5 else -1.0  # the start's side of the corridor
+        rooms = [side * (across - corridor.centre) > off, -side * (across - corridor.centre) > off]
+        ends = [along < size * 0.3, along > size * 0.7]
+        if rng.random() < 0.5:
+            ends.reverse()
+        ends = [np.flatnonzero(rooms[0] & ends[0]), np.flatnonzero(rooms[1] & ends[1])]
+        if ends[0].size == 0 or ends[1].size == 0:
+            return None, None
+        s, g = xy[rng.choice(ends[0])], xy[rng.choice(ends[1])]
+        return np.array([s[0], s[1], rng.uniform(-np.pi, np.pi)]), g
 
     def _start_goal(self, world, free: np.ndarray, rng: np.random.Generator):
         """A start (x, y, theta) and goal (x, y) in the free space, distance within the range, or (None, None)."""

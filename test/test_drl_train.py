@@ -151,3 +151,37 @@ def test_ctrl_c_or_sigterm_ends_without_a_traceback_and_the_run_resumes(tmp_path
     done = len(_rows(out))
     train(load_config(out / "config.yaml", {"ppo": {"total_steps": (done + 2) * 64}}), out, resume=True, progress=False)
     assert len(_rows(out)) >= done
+
+
+def test_init_from_starts_a_new_run_from_a_model_and_snapshots_are_kept(tmp_path):
+    cfg_path = _write(tmp_path, TINY)
+    base = tmp_path / "base"
+    train(load_config(cfg_path, {"ppo": {"total_steps": 2 * 64}}), base, progress=False)
+    # Fine-tuning with zero updates' worth of learning rate keeps the base weights exactly.
+    tuned = tmp_path / "tuned"
+    cfg = load_config(cfg_path, {"train": {"init_from": str(base / "model.pt"), "snapshot_every": 1, "seed": 7},
+                                 "ppo": {"total_steps": 2 * 64, "learning_rate": 0.0}})
+    train(cfg, tuned, progress=False)
+    sa = torch.load(base / "model.pt", weights_only=True)["state_dict"]
+    sb = torch.load(tuned / "model.pt", weights_only=True)["state_dict"]
+    assert all(torch.equal(sa[k], sb[k]) for k in sa)
+    assert sorted(p.name for p in (tuned / "snapshots").iterdir()) == ["model_000001.pt", "model_000002.pt"]
+    assert load_model(tuned / "snapshots" / "model_000001.pt")[1]["updates"] == 1
+    assert load_config(tuned / "config.yaml").train.init_from == str(base / "model.pt")
+    # With a learning rate it moves away from them.
+    moved = tmp_path / "moved"
+    train(load_config(cfg_path, {"train": {"init_from": str(base / "model.pt")}, "ppo": {"total_steps": 64}}), moved,
+          progress=False)
+    sc = torch.load(moved / "model.pt", weights_only=True)["state_dict"]
+    assert not all(torch.equal(sa[k], sc[k]) for k in sa)
+
+
+def test_init_from_a_missing_or_mismatched_model_is_a_clear_error(tmp_path):
+    cfg_path = _write(tmp_path, TINY)
+    with pytest.raises(ConfigError, match="not found"):
+        train(load_config(cfg_path, {"train": {"init_from": str(tmp_path / "none.pt")}}), tmp_path / "a", progress=False)
+    base = tmp_path / "base"
+    train(load_config(cfg_path, {"ppo": {"total_steps": 64}}), base, progress=False)
+    wider = {"train": {"init_from": str(base / "model.pt"), "network_fc_size": 32}}
+    with pytest.raises(ConfigError, match="init_from.*differs"):
+        train(load_config(cfg_path, wider), tmp_path / "b", progress=False)

@@ -30,7 +30,7 @@ import torch
 import yaml
 
 from arena_planners.drl.curriculum import Curriculum, CurriculumParams
-from arena_planners.drl.network import ActorCritic, NetworkConfig, model_dict, save_model
+from arena_planners.drl.network import ActorCritic, NetworkConfig, load_model, model_dict, save_model
 from arena_planners.drl.ppo import PPO, PPOParams
 from arena_planners.drl.reward import RewardParams
 from arena_planners.drl.worlds import WorldParams
@@ -51,6 +51,10 @@ class TrainParams:
     network_fc_size: int = param(128, 8, 4096, help="width of the two fully connected layers")
     network_memory_size: int = param(64, 4, 4096, help="GRU hidden size")
     network_log_std_init: float = param(-0.5, -10.0, 2.0, help="initial log std of the normalised action")
+    snapshot_every: int = param(0, 0, 10**6, help="PPO updates between kept copies of the policy "
+                                "(snapshots/model_UPDATE.pt, to pick the best one afterwards); 0: none")
+    init_from: str = param("", help="model file (model.pt or a checkpoint) whose weights start a new run "
+                           "(fine-tuning); the network sizes must match; empty: random weights")
 
 
 SECTIONS = {"train": TrainParams, "ppo": PPOParams, "reward": RewardParams, "curriculum": CurriculumParams,
@@ -189,6 +193,15 @@ def plot_learning_curve(csv_path: Path, png_path: Path) -> None:
 
 
 # -- the run ---------------------------------------------------------------------------------------
+def init_weights(net: ActorCritic, path: str, log) -> None:
+    """Start ``net`` from the weights of a model file (fine-tuning a trained policy on new worlds)."""
+    src, meta = load_model(Path(path).expanduser())
+    if src.config != net.config:
+        raise ConfigError(f"train.init_from {path}: its network {src.config} differs from this run's {net.config}")
+    net.load_state_dict(src.state_dict())
+    log(f"starting from the weights of {path} ({meta.get('env_steps', '?')} env steps of training)")
+
+
 def episode_seed(seed: int, update: int) -> np.random.SeedSequence:
     return np.random.SeedSequence([int(seed), int(update)])
 
@@ -246,6 +259,8 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log) -> di
                             log_std_init=cfg.train.network_log_std_init)
     torch.manual_seed(cfg.train.seed)
     net = ActorCritic(net_cfg)
+    if cfg.train.init_from and not resume:
+        init_weights(net, cfg.train.init_from, log)
     ppo = PPO(cfg.ppo, net, seed=cfg.train.seed)
     log_file = open(out / "curriculum.log", "a", encoding="utf-8")
     say = [log]  # the progress bar's write once it exists, so messages do not break the bar
@@ -335,9 +350,11 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log) -> di
                 bar.set_postfix(stage=curriculum.index, success=f"{row['success']:.2f}",
                                 sps=f"{row['env_steps_per_s']:.0f}", refresh=False)
             done = ppo.global_step >= total
+            meta = {"env_steps": ppo.global_step, "updates": ppo.updates, "stage": curriculum.index,
+                    "scan_size": cfg.env.scan_size, "seed": cfg.train.seed}
+            if cfg.train.snapshot_every and ppo.updates % cfg.train.snapshot_every == 0:
+                save_model(out / "snapshots" / f"model_{ppo.updates:06d}.pt", net, meta)
             if ppo.updates % cfg.train.checkpoint_every == 0 or done:
-                meta = {"env_steps": ppo.global_step, "updates": ppo.updates, "stage": curriculum.index,
-                        "scan_size": cfg.env.scan_size, "seed": cfg.train.seed}
                 save_model(out / "model.pt", net, meta)
                 if ppo.updates % cfg.train.checkpoint_every == 0:
                     ckpt = {"format": CHECKPOINT_FORMAT, "model": model_dict(net, meta), "ppo": ppo.state_dict(),
