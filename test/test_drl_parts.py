@@ -74,7 +74,11 @@ def test_each_reward_term_on_hand_made_transitions():
     np.testing.assert_allclose(terms["danger"], [0, 0, 0, -0.15, 0])
     np.testing.assert_allclose(terms["collision"], [0, 0, 0, -10.0, 0])
     np.testing.assert_allclose(terms["success"], [0, 0, 0, 0, 15.0])
+    np.testing.assert_allclose(terms["time"], [0, 0, 0, 0, 0])  # not in the paper: off by default
     np.testing.assert_allclose(total(terms), sum(terms[k] for k in terms))
+    timed = reward_terms(RewardParams(time=-0.005), prev, pos, sub, min_range, reached, collided)
+    np.testing.assert_allclose(timed["time"], [-0.005] * 5)
+    np.testing.assert_allclose(total(timed), total(terms) - 0.005)
 
 
 def test_progress_is_measured_against_the_previous_subgoal():
@@ -89,6 +93,8 @@ def test_progress_is_measured_against_the_previous_subgoal():
 def test_reward_params_validate():
     with pytest.raises(ConfigError, match="collision"):
         from_mapping(RewardParams, {"collision": 5.0}, "drl_train.yaml")
+    with pytest.raises(ConfigError, match="time"):
+        from_mapping(RewardParams, {"time": 0.1}, "drl_train.yaml")
 
 
 # -- curriculum ----------------------------------------------------------------------------------

@@ -7,7 +7,10 @@ R = r_s + r_c + r_d + r_p + r_m with
 - progress r_p = 0.25 d if d >= 0 else 0.4 d, d = |p_{t-1} - g_{t-1}| - |p_t - g_{t-1}|, measured
   against the previous step's subgoal g_{t-1} (the subgoal moves with the robot, so the distance
   to the current one barely changes),
-- move     r_m = -0.01 when the robot did not move (displacement under ``still_distance``).
+- move     r_m = -0.01 when the robot did not move (displacement under ``still_distance``),
+- time     r_t = ``time`` every step (not in the paper, so 0 by default: a cost of waiting, for an
+  agent that learns to circle in a doorway until the traffic clears, which in a busy corridor it
+  never does).
 Every value is a parameter (params/drl_train.yaml, section ``reward``); each term's value goes
 into the step's info so it can be logged and tested.
 """
@@ -19,7 +22,7 @@ import numpy as np
 
 from arena_sim.params import param
 
-TERMS = ("success", "collision", "danger", "progress", "move")
+TERMS = ("success", "collision", "danger", "progress", "move", "time")
 
 
 @dataclass(frozen=True)
@@ -32,6 +35,7 @@ class RewardParams:
     regress_gain: float = param(0.4, 0.0, 100.0, help="w_n: penalty per metre moved away from the subgoal")
     move: float = param(-0.01, -100.0, 0.0, help="reward per step in which the robot did not move")
     still_distance: float = param(1e-3, 0.0, 1.0, help="displacement per step under which the robot counts as not moving [m]")
+    time: float = param(0.0, -100.0, 0.0, help="reward every step (not in the paper: 0); a cost of taking long")
 
 
 def reward_terms(p: RewardParams, prev_position: np.ndarray, position: np.ndarray, prev_subgoal: np.ndarray,
@@ -52,6 +56,7 @@ def reward_terms(p: RewardParams, prev_position: np.ndarray, position: np.ndarra
         "danger": np.where(np.asarray(min_range) < p.safe_distance, p.danger, 0.0),
         "progress": np.where(d >= 0.0, p.progress_gain * d, p.regress_gain * d),
         "move": np.where(moved < p.still_distance, p.move, 0.0),
+        "time": np.full(moved.shape, p.time),
     }
 
 
