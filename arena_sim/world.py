@@ -15,6 +15,7 @@ import yaml
 from PIL import Image, UnidentifiedImageError
 from scipy import ndimage
 
+from arena_sim.distance_field import distance_transform
 from arena_sim.errors import MapError
 from arena_sim.params import MAPS_DIR
 
@@ -37,15 +38,15 @@ class World:
         # Distance from each free cell centre to the nearest occupied cell centre, minus
         # half a cell so it approximates the distance to the occupied cell's boundary.
         if occ.any():
-            d = ndimage.distance_transform_edt(~occ) * self.resolution - 0.5 * self.resolution
+            d = distance_transform(occ) * self.resolution - 0.5 * self.resolution
             d = np.maximum(d, 0.0)
         else:
             d = np.full(occ.shape, np.inf)
         # The grid border counts as occupied (outside is a wall).
         h, w = occ.shape
-        iy, ix = np.mgrid[0:h, 0:w]
-        border = np.minimum.reduce([ix + 0.5, w - ix - 0.5, iy + 0.5, h - iy - 0.5]) * self.resolution
-        d = np.minimum(d, border)
+        bx = np.minimum(np.arange(w) + 0.5, w - np.arange(w) - 0.5) * self.resolution
+        by = np.minimum(np.arange(h) + 0.5, h - np.arange(h) - 0.5) * self.resolution
+        d = np.minimum(d, np.minimum(by[:, None], bx[None, :]))
         d.setflags(write=False)
         object.__setattr__(self, "distance", d)
 

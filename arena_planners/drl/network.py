@@ -107,7 +107,8 @@ class ActorCritic(nn.Module):
         return mean[0], value[0], h
 
     def distribution(self, mean: torch.Tensor) -> torch.distributions.Normal:
-        return torch.distributions.Normal(mean, self.actor_log_std.exp().expand_as(mean))
+        # No argument checks: they cost more than the log-prob itself at 64 worlds per step.
+        return torch.distributions.Normal(mean, self.actor_log_std.exp().expand_as(mean), validate_args=False)
 
 
 # -- model files ---------------------------------------------------------------------------------
