@@ -9,6 +9,7 @@ the key and what is allowed. Ranges are declared in the dataclass field metadata
 from __future__ import annotations
 
 import dataclasses
+import re
 import typing
 from pathlib import Path
 from typing import Any, Mapping, TypeVar
@@ -24,14 +25,25 @@ MAPS_DIR = REPO_ROOT / "maps"
 T = TypeVar("T")
 
 
+class YamlLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that also reads YAML 1.2 floats: ``1e-4`` is a number (as for rcl's
+    parameter parser), not the string YAML 1.1 makes of it (no dot)."""
+
+
+YamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
+
+
 def read_yaml(path: str | Path, what: str = "file") -> Any:
-    """``yaml.safe_load`` a file, turning every failure into a one-line ``ConfigError``."""
+    """Load a YAML file (``YamlLoader``), turning every failure into a one-line ``ConfigError``."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: {what} not found")
     try:
         with open(path, encoding="utf-8") as f:
-            return yaml.safe_load(f)
+            return yaml.load(f, Loader=YamlLoader)
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         where = f" (line {mark.line + 1})" if mark is not None else ""
@@ -39,17 +51,9 @@ def read_yaml(path: str | Path, what: str = "file") -> Any:
 
 
 def parse_scalar(text: str) -> Any:
-    """A value given on a command line (``--set``, ``--planner-param``), read as YAML; a
-    number YAML 1.1 leaves as a string (``1e-4``: no dot) is read as a number, so ``tol=1e-4``
-    means what it says. yaml.YAMLError for text that is not YAML."""
-    value = yaml.safe_load(text) if text.strip() else ""
-    if isinstance(value, str) and value == text.strip():  # unquoted
-        for cast in (int, float):
-            try:
-                return cast(value)
-            except ValueError:
-                pass
-    return value
+    """A value given on a command line (``--set``, ``--planner-param``), read as YAML
+    (``YamlLoader``: ``tol=1e-4`` is a number). yaml.YAMLError for text that is not YAML."""
+    return yaml.load(text, Loader=YamlLoader) if text.strip() else ""
 
 
 def node_section(path: str | Path, node_name: str) -> dict:

@@ -17,7 +17,7 @@ from scipy import ndimage
 
 from arena_sim.distance_field import distance_transform
 from arena_sim.errors import MapError
-from arena_sim.params import MAPS_DIR
+from arena_sim.params import MAPS_DIR, YamlLoader
 
 MAP_KEYS = {"image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh", "mode"}
 REQUIRED_MAP_KEYS = ("image", "resolution", "origin")
@@ -130,7 +130,7 @@ class World:
         if not path.is_file():
             raise MapError(f"{path}: map YAML not found")
         try:
-            meta = yaml.safe_load(path.read_text(encoding="utf-8"))
+            meta = yaml.load(path.read_text(encoding="utf-8"), Loader=YamlLoader)
         except (yaml.YAMLError, UnicodeDecodeError) as e:
             raise MapError(f"{path}: not valid YAML: {getattr(e, 'problem', e)}") from None
         if not isinstance(meta, dict):

@@ -93,3 +93,14 @@ def test_command_line_values_read_as_yaml_with_numbers_as_numbers():
     assert parse_scalar("true") is True and parse_scalar("[1, 2]") == [1, 2] and parse_scalar("") == ""
     with pytest.raises(yaml.YAMLError):
         parse_scalar("[1")
+
+
+def test_parameter_files_read_exponent_floats_as_numbers(tmp_path):
+    # YAML 1.1 (PyYAML) reads 1e-4 as a string; rcl reads it as a double, and so do we.
+    p = write(tmp_path, "demo:\n  ros__parameters:\n    gain: 5e-1\n    pair: [1E-1, 2.5e-1]\n    mode: b\n")
+    d = load_params(Demo, p, "demo")
+    assert d.gain == 0.5 and d.pair == (0.1, 0.25)
+    with pytest.raises(ConfigError, match="out of range"):
+        load_params(Demo, write(tmp_path, "demo:\n  ros__parameters:\n    gain: 1e3\n"), "demo")
+    with pytest.raises(ConfigError, match="must be one of"):  # a quoted exponent stays a string
+        load_params(Demo, write(tmp_path, "demo:\n  ros__parameters:\n    mode: '1e3'\n"), "demo")

@@ -80,3 +80,8 @@ def test_shipped_maps():
         w = World.from_name_or_path(name)
         assert w.shape == (500, 500) and w.resolution == 0.05
         assert w.occupied[0].all() and w.occupied[-1].all()
+
+
+def test_map_yaml_reads_an_exponent_resolution_as_a_number(tmp_path):
+    w = World.from_yaml(write_map(tmp_path, GOOD.replace("resolution: 0.1", "resolution: 1e-1")))
+    assert w.resolution == pytest.approx(0.1) and w.width_m == pytest.approx(3.0)
