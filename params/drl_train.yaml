@@ -9,6 +9,8 @@ train:
     network_fc_size: 128        # two fully connected layers
     network_memory_size: 64     # GRU hidden size
     network_log_std_init: -0.5
+    snapshot_every: 0           # PPO updates between kept copies of the policy (runs/NAME/snapshots/); 0: none
+    init_from: ""               # a model file to start from (fine-tuning); empty: random weights
 ppo:
   ros__parameters:
     gamma: 0.9                  # paper
@@ -52,6 +54,7 @@ reward:
     regress_gain: 0.4
     move: -0.01
     still_distance: 0.001
+    time: 0.0                    # reward every step (not in the paper); < 0 makes waiting cost
 curriculum:
   ros__parameters:
     stage_obstacles: [0, 2, 4, 6, 8, 10, 12]
@@ -74,3 +77,5 @@ worlds:
     door_probability: 0.6
     door_width: [1.2, 2.0]
     box_size: [0.3, 1.2]
+    corridor_probability: 0.0   # share of corridor worlds (a corridor with rooms on both sides, lanes along it)
+    corridor_width: [2.0, 3.2]
