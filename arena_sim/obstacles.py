@@ -190,14 +190,25 @@ def route_clear(world, route: np.ndarray, mode: str, r: float) -> bool:
     return all(segment_clear(dist, ox, oy, res, a[0], a[1], b[0], b[1], r) for a, b in zip(legs[:-1], legs[1:]))
 
 
+def _random_phase(route, g, start_xy, robot_radius: float, clearance: float, rng) -> float:
+    length = _route_length(route, g.mode)
+    for _ in range(10):
+        phase = float(rng.uniform())
+        starts = [route_position(route, g.mode, (j / g.count + phase) % 1.0 * length)[0] for j in range(g.count)]
+        if all(np.hypot(*(p - start_xy)) >= robot_radius + g.radius[1] + clearance for p in starts):
+            break
+    return phase
+
+
 def spawn(world, scenario, start_xy, robot_radius: float, rng: np.random.Generator,
           start_clearance: float = 1.0) -> dict:
     """Initial state of every obstacle of ``scenario`` for one episode.
 
     Random-motion obstacles start at free cells of the largest component of their free
     space, at least ``start_clearance`` [m] (edge to edge) from the robot start and, where
-    possible, apart from each other. Waypoint obstacles start spread along their route,
-    shifted by a random offset within ``jitter`` that keeps the route clear of walls.
+    possible, apart from each other. Waypoint obstacles start spread along their route from
+    the group's ``phase``, shifted by a random offset within ``jitter`` that keeps the route
+    clear of walls.
     Returns arrays with one row per obstacle: obs (k, 5), speed, kind, target, prev,
     waypoints (k, M, 2), nwp, wpi, wdir, active, trig (k, 3).
     """
@@ -209,6 +220,10 @@ def spawn(world, scenario, start_xy, robot_radius: float, rng: np.random.Generat
     for g in scenario.obstacles:
         if g.motion == "waypoints":
             base = np.asarray(g.waypoints, dtype=float)
+            # A random phase is drawn only when asked, so other scenarios keep their random streams;
+            # it is drawn again (up to 10 times) while an obstacle would start at the robot.
+            phase = float(g.phase) if g.phase != "random" else _random_phase(base, g, start_xy, robot_radius,
+                                                                           start_clearance, rng)
         for j in range(g.count):
             r = float(rng.uniform(g.radius[0], g.radius[1]))
             row = {"r": r, "speed": g.speed, "wp": np.zeros((1, 2)), "nwp": 0, "wpi": 0, "wdir": 1}
@@ -233,7 +248,7 @@ def spawn(world, scenario, start_xy, robot_radius: float, rng: np.random.Generat
                         if route_clear(world, cand, g.mode, r):
                             route = cand
                             break
-                pos, nxt, d = route_position(route, g.mode, j / g.count * _route_length(route, g.mode))
+                pos, nxt, d = route_position(route, g.mode, (j / g.count + phase) % 1.0 * _route_length(route, g.mode))
                 row.update(pos=pos, kind=MOTION_KINDS[g.mode], target=route[nxt].copy(), prev=pos.copy(),
                            wp=route, nwp=len(route), wpi=nxt, wdir=d)
             if g.trigger is None:

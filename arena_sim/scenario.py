@@ -16,8 +16,11 @@ YAML keys (all positions in metres, ``map`` frame)::
         mode: yoyo | loop          # waypoints only
         trigger: {position: [x, y] | robot_start | obstacle, range: 3.0}
         jitter: 0.5                # m: the route is shifted by a random offset per episode
+        phase: random              # or a number in [0, 1): where on its route the group starts
 
-``count`` obstacles of a waypoint group are spread evenly along their route. A trigger
+``count`` obstacles of a waypoint group are spread evenly along their route, the first at
+``phase`` (a share of the route's cycle; 0 by default, its first waypoint; ``random``: drawn
+per episode, so slow obstacles do not always start far from the robot's way). A trigger
 holds the obstacles still until the robot comes within ``range`` of the trigger point:
 ``robot_start`` is the episode's start, ``obstacle`` (an extension) each obstacle's own
 position. Loading checks the scenario against its map: unknown keys, impossible values,
@@ -41,7 +44,7 @@ from arena_sim.types import RobotParams
 from arena_sim.world import World
 
 SCENARIO_KEYS = ("name", "description", "start", "goal", "min_path_distance", "obstacles")
-GROUP_KEYS = ("count", "radius", "speed", "motion", "waypoints", "mode", "trigger", "jitter")
+GROUP_KEYS = ("count", "radius", "speed", "motion", "waypoints", "mode", "trigger", "jitter", "phase")
 TRIGGER_KEYS = ("position", "range")
 DEFAULT_RADIUS = (0.2, 0.3)
 DEFAULT_SPEED = 0.3
@@ -68,6 +71,7 @@ class ObstacleGroup:
     mode: str = "yoyo"  # yoyo | loop
     trigger: Trigger | None = None
     jitter: float = 0.0  # m
+    phase: float | str = 0.0  # share of the route's cycle where the first obstacle starts, or "random"
 
 
 @dataclass(frozen=True)
@@ -280,9 +284,14 @@ def _parse_group(g, source: str, key: str) -> ObstacleGroup:
     jitter = g.get("jitter", 0.0)
     if not (_is_num(jitter) and 0.0 <= jitter <= 100.0):
         raise ScenarioError(f"{source}: {key}.jitter = {jitter!r} must be a number in [0, 100] (m)")
+    phase = g.get("phase", 0.0)
+    if not (phase == "random" or (_is_num(phase) and 0.0 <= phase < 1.0)):
+        raise ScenarioError(f"{source}: {key}.phase = {phase!r} must be random or a number in [0, 1)")
+    if "phase" in g and motion != "waypoints":
+        raise ScenarioError(f"{source}: {key}.phase is only allowed with motion: waypoints")
     return ObstacleGroup(count=count, radius=(float(radius[0]), float(radius[1])), speed=float(speed),
                          motion=motion, waypoints=wps, mode=mode if motion == "waypoints" else "yoyo",
-                         trigger=trigger, jitter=float(jitter))
+                         trigger=trigger, jitter=float(jitter), phase=phase if phase == "random" else float(phase))
 
 
 def _check_group_values(sc: Scenario, source: str) -> None:

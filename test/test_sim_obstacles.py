@@ -92,6 +92,24 @@ def test_group_spreads_obstacles_along_route_and_jitter_varies_per_episode():
         assert np.all(np.abs(o.obstacles[:, :2] - exact.obstacles[:, :2]) <= 0.4 + 1e-9)
 
 
+def test_phase_sets_where_a_group_starts_and_random_draws_it_per_episode_away_from_the_robot():
+    world = box_world(6.0, 4.0)
+    route = [[1.0, 2.0], [5.0, 2.0]]
+    sim = Simulation(world, _one(world, count=2, waypoints=route, mode="yoyo", phase=0.125), ROBOT, SimParams())
+    o, _ = sim.reset(0)  # an eighth of the 8 m yoyo cycle (1 m), then half a cycle further (x = 4, returning)
+    assert o.obstacles[:, 0] == pytest.approx([2.0, 4.0], abs=1e-9)
+    sim = Simulation(world, _one(world, count=1, waypoints=route, mode="yoyo", phase="random"), ROBOT, SimParams())
+    xs = [sim.reset(e)[0].obstacles[0, 0] for e in range(40)]
+    assert len(set(np.round(xs, 6))) == 40 and min(xs) < 1.8 and max(xs) > 4.2  # spread over the route
+    assert xs == [sim.reset(e)[0].obstacles[0, 0] for e in range(40)]  # seeded: repeats exactly
+    # A route through the robot's start: the drawn phase keeps the obstacle clear of it.
+    near = [[0.5, 0.5], [5.0, 0.5]]
+    sim = Simulation(world, _one(world, count=1, waypoints=near, mode="yoyo", phase="random"), ROBOT, SimParams())
+    for e in range(20):
+        p = sim.reset(e)[0].obstacles[0, :2]
+        assert np.hypot(*(p - [0.5, 0.5])) >= ROBOT.radius + 0.2 + SimParams().obstacle_start_clearance
+
+
 def test_trigger_holds_obstacle_until_robot_comes_near():
     world = box_world(6.0, 2.0)
     sc = scenario(world, start=[0.5, 1.0, 0.0], goal=[5.5, 1.0], obstacles=[

@@ -95,6 +95,9 @@ BAD = [
     ("obstacles: [{count: 1, trigger: {position: here, range: 1}}]\n", r"trigger.position"),
     ("obstacles: [{count: 1, trigger: {position: obstacle, range: 1, when: now}}]\n", "unknown key"),
     ("obstacles: [{count: 1, jitter: -1}]\n", r"jitter"),
+    ("obstacles: [{count: 1, motion: waypoints, waypoints: [[1, 2]], phase: 1.0}]\n", r"obstacles\[0\].phase"),
+    ("obstacles: [{count: 1, motion: waypoints, waypoints: [[1, 2]], phase: soon}]\n", r"obstacles\[0\].phase"),
+    ("obstacles: [{count: 1, phase: random}]\n", "phase is only allowed with motion: waypoints"),
     # Against the map:
     ("start: [5.5, 8.0, 0]\n", "key 'start'.*inside a wall"),
     ("start: [30.0, 5.0, 0]\n", "key 'start'.*outside the map"),

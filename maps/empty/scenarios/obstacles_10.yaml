@@ -1,5 +1,7 @@
 # Paper pattern (empty, 10): ten obstacles cross horizontally, one per lane, across the
 # robot's path from bottom to top (20 m).
+# Each obstacle starts at a random point of its route (phase: random), so slow ones meet the
+# robot's way too.
 name: empty_obstacles_10
 start: [12.5, 2.5, 1.5708]
 goal: [12.5, 22.5]
@@ -13,6 +15,7 @@ obstacles:
   - [22.0, 5.0]
   mode: yoyo
   jitter: 0.5
+  phase: random
 - count: 1
   radius: [0.2, 0.3]
   speed: 0.3
@@ -22,6 +25,7 @@ obstacles:
   - [22.0, 6.67]
   mode: yoyo
   jitter: 0.5
+  phase: random
 - count: 1
   radius: [0.2, 0.3]
   speed: 0.3
@@ -31,6 +35,7 @@ obstacles:
   - [22.0, 8.33]
   mode: yoyo
   jitter: 0.5
+  phase: random
 - count: 1
   radius: [0.2, 0.3]
   speed: 0.3
@@ -40,6 +45,7 @@ obstacles:
   - [22.0, 10.0]
   mode: yoyo
   jitter: 0.5
+  phase: random
 - count: 1
   radius: [0.2, 0.3]
   speed: 0.3
@@ -49,6 +55,7 @@ obstacles:
   - [22.0, 11.67]
   mode: yoyo
   jitter: 0.5
+  phase: random
 - count: 1
   radius: [0.2, 0.3]
   speed: 0.3
@@ -58,6 +65,7 @@ obstacles:
   - [22.0, 13.33]
   mode: yoyo
   jitter: 0.5
+  phase: random
 - count: 1
   radius: [0.2, 0.3]
   speed: 0.3
@@ -67,6 +75,7 @@ obstacles:
   - [22.0, 15.0]
   mode: yoyo
   jitter: 0.5
+  phase: random
 - count: 1
   radius: [0.2, 0.3]
   speed: 0.3
@@ -76,6 +85,7 @@ obstacles:
   - [22.0, 16.67]
   mode: yoyo
   jitter: 0.5
+  phase: random
 - count: 1
   radius: [0.2, 0.3]
   speed: 0.3
@@ -85,6 +95,7 @@ obstacles:
   - [22.0, 18.33]
   mode: yoyo
   jitter: 0.5
+  phase: random
 - count: 1
   radius: [0.2, 0.3]
   speed: 0.3
@@ -94,3 +105,4 @@ obstacles:
   - [22.0, 20.0]
   mode: yoyo
   jitter: 0.5
+  phase: random
