@@ -116,11 +116,28 @@ def compare_table(a: Iterable[Any], b: Iterable[Any], label_a: str = "A", label_
     return _markdown(header, rows, [":---", ":---"] + ["---:"] * (len(header) - 2))
 
 
+def overall_table(summaries: Iterable[Any]) -> str:
+    """One row per planner: totals over all its cells, and its success on each map."""
+    summaries = list(summaries)
+    maps = list(dict.fromkeys(_get(s, "map") for s in summaries))
+    planners = list(dict.fromkeys(_get(s, "planner") for s in summaries))
+    header = ["Planner", "Episodes", "Succ. [%]", "Time [s]", "Coll.", "Replans"] + [f"{m}: Succ. [%]" for m in maps]
+    rows = []
+    for planner in planners:
+        cells = [s for s in summaries if _get(s, "planner") == planner]
+        o = _overall(cells)
+        per_map = [_overall([s for s in cells if _get(s, "map") == m]) for m in maps]
+        rows.append([planner, str(o["episodes"]), _num(o["success_pct"], 1), _num(o["time_s"], 1), str(o["collisions"]),
+                     _num(o["replans_mean"], 2)] + [_num(pm["success_pct"], 1) for pm in per_map])
+    return _markdown(header, rows, [":---"] + ["---:"] * (len(header) - 1))
+
+
 def main(argv: list[str] | None = None) -> int:
     p = cli.Parser(prog="python -m arena_eval.tables", description="Markdown tables of a results directory.")
     p.add_argument("path", type=Path, nargs="+", help="results directory (or its summary.csv); several are merged")
     p.add_argument("--long", action="store_true", help="one row per cell instead of the paper's layout")
     p.add_argument("--compare", type=Path, help="a second results directory to set side by side (same planners)")
+    p.add_argument("--overall", action="store_true", help="one row per planner: totals over its cells, success per map")
     args = p.parse_args(argv)
 
     def load(path: Path):
@@ -132,6 +149,8 @@ def main(argv: list[str] | None = None) -> int:
         return cli.fail(str(e))
     if other is not None:
         print(compare_table(summaries, other, "+".join(path.name for path in args.path), args.compare.name))
+    elif args.overall:
+        print(overall_table(summaries))
     else:
         print(long_table(summaries) if args.long else paper_tables(summaries))
     return 0

@@ -185,3 +185,17 @@ def test_tables_merge_several_results_directories_and_refuse_a_cell_twice(tmp_pa
     assert tables.main([str(a), str(a)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "is in both" in err
+
+
+def test_overall_table_totals_each_planner_and_its_success_per_map(tmp_path, capsys):
+    from arena_eval import tables
+    a = tmp_path / "a"
+    a.mkdir()
+    run_all(a)
+    _as_planner(a, tmp_path / "b", "mpc")
+    assert tables.main([str(a), str(tmp_path / "b"), "--overall"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0] == "| Planner | Episodes | Succ. [%] | Time [s] | Coll. | Replans | office: Succ. [%] | maps/x/map.yaml: Succ. [%] |"
+    # 6 of 12 episodes succeed (4 + 2 on office, none on the other map); time weighted by successes
+    assert lines[2] == "| dwa | 12 | 50.0 | 31.4 | 9 | 1.50 | 75.0 | 0.0 |"
+    assert lines[3].startswith("| mpc | 12 | 50.0 |") and len(lines) == 4
