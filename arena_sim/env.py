@@ -10,10 +10,13 @@ Importing this module registers ``Arena-v0`` (``gymnasium.make("Arena-v0")`` for
   (arena_planners.drl.observation, shared with the deployed planner).
 - Action: normalised ``[-1, 1]^2``, scaled here to v in [0, v_max] (0.3 m/s) and w in
   [-w_max, w_max] (2.7 rad/s) from params/robot.yaml.
-- Reward: the paper's terms (arena_planners.drl.reward); each term's value is in ``info["reward_terms"]``.
-- Episodes: a random training world (arena_planners.drl.worlds: walls, doors, boxes; never the
-  evaluation maps), a random start and goal in its free space, dynamic obstacles with random
-  motion; count, speed and boxes from the curriculum stage. ``terminated`` on goal and (training)
+- Reward: the paper's terms, plus an optional time cost (arena_planners.drl.reward); each term's
+  value is in ``info["reward_terms"]``.
+- Episodes: a random training world (arena_planners.drl.worlds: walls, doors, boxes, or with
+  ``worlds.corridor_probability`` a corridor with rooms; never the evaluation maps), a random
+  start and goal in its free space (in a corridor world: rooms on opposite sides at the two ends),
+  dynamic obstacles with random motion, ``lane_fraction`` of them on back-and-forth lanes (along
+  the corridor in a corridor world); count, speed and boxes from the curriculum stage. ``terminated`` on goal and (training)
   collision, ``truncated`` at the time limit.
 - Subgoal: from the intermediate planner with A* global plans (as at deployment; batched in
   arena_planners.drl.subgoals), or the goal itself (``subgoal: goal``).
