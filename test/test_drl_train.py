@@ -185,3 +185,19 @@ def test_init_from_a_missing_or_mismatched_model_is_a_clear_error(tmp_path):
     wider = {"train": {"init_from": str(base / "model.pt"), "network_fc_size": 32}}
     with pytest.raises(ConfigError, match="init_from.*differs"):
         train(load_config(cfg_path, wider), tmp_path / "b", progress=False)
+
+
+def test_resume_of_a_run_whose_config_lacks_a_newer_key_logs_no_change(tmp_path):
+    cfg_path = _write(tmp_path, TINY)
+    out = tmp_path / "run"
+    train(load_config(cfg_path, {"ppo": {"total_steps": 2 * 64}}), out, progress=False)
+    # As if the run were made before the trainer knew worlds.corridor_probability and reward.time.
+    data = yaml.safe_load((out / "config.yaml").read_text())
+    del data["worlds"]["ros__parameters"]["corridor_probability"], data["reward"]["ros__parameters"]["time"]
+    (out / "config.yaml").write_text(yaml.safe_dump(data))
+    train(load_config(out / "config.yaml"), out, resume=True, progress=False)
+    assert not (out / "changes.log").exists()
+    # A real change of such a key is still logged, from its default.
+    train(load_config(out / "config.yaml", {"ppo": {"total_steps": 3 * 64}, "reward": {"time": -0.01}}), out,
+          resume=True, progress=False)
+    assert (out / "changes.log").read_text().strip().endswith("ppo.total_steps: 128 -> 192; reward.time: 0.0 -> -0.01")

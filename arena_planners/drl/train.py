@@ -76,6 +76,12 @@ class TrainConfig:
         return yaml.safe_dump(data, sort_keys=False)
 
 
+def default_config() -> TrainConfig:
+    """Every section at its dataclass defaults."""
+    from arena_sim.env import EnvParams
+    return TrainConfig(**{name: cls() for name, cls in dict(SECTIONS, env=EnvParams).items()})
+
+
 def load_config(path: str | Path, overrides: dict[str, dict] | None = None) -> TrainConfig:
     """Read a training config (ROS-style sections ``train``, ``ppo``, ``env``, ``reward``,
     ``curriculum``, ``worlds``; a missing section takes its defaults). ConfigError names the file,
@@ -289,11 +295,17 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log) -> di
             w.writerows(rows)
         log(f"resumed from {ckpt_path} at update {ppo.updates} ({ppo.global_step} env steps)")
         # A resume may change parameters (--set): record what changed from which update on.
+        # A key the run's config.yaml lacks (added to the trainer later) held its default.
         old_cfg = read_yaml(out / "config.yaml") if (out / "config.yaml").is_file() else {}
         new_cfg = yaml.safe_load(cfg.to_yaml())
-        changed = [f"{sec}.{k}: {old_cfg.get(sec, {}).get('ros__parameters', {}).get(k)!r} -> {v!r}"
-                   for sec, body in new_cfg.items() for k, v in body["ros__parameters"].items()
-                   if old_cfg.get(sec, {}).get("ros__parameters", {}).get(k) != v]
+        defaults = yaml.safe_load(default_config().to_yaml())
+        changed = []
+        for sec, body in new_cfg.items():
+            old_sec = (old_cfg.get(sec) or {}).get("ros__parameters", {})
+            for k, v in body["ros__parameters"].items():
+                old = old_sec.get(k, defaults[sec]["ros__parameters"].get(k))
+                if old != v:
+                    changed.append(f"{sec}.{k}: {old!r} -> {v!r}")
         if changed:
             with open(out / "changes.log", "a", encoding="utf-8") as f:
                 f.write(f"from update {ppo.updates} ({ppo.global_step} env steps): {'; '.join(changed)}\n")
