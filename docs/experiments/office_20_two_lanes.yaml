@@ -1,7 +1,7 @@
 # What-if, not one of the shipped patterns: office 20, the corridor's obstacles on two lanes near the walls,
 # leaving the middle (1.5 m between lane centres) to the robot. Run with
 #   python -m arena_eval.run --map office --scenario docs/experiments/office_20_two_lanes.yaml --speed 0.3 --planner drl --episodes 40 --seed 1
-# (13 Dec 2026, 40 episodes, seed 1: drl 0 %, dwa 0 % success; the shipped three lanes, on the grid: drl 65 %, dwa 35 %).
+# (13 Dec 2026, 40 episodes, seed 1: drl 0 %, dwa 0 % success; the shipped pattern at 20/0.3 on the grid: 0 % for every planner).
 name: office_obstacles_20_two_lanes
 start: [2.5, 7.0, 1.5708]
 goal: [17.0, 22.0]
