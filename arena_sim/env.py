@@ -16,8 +16,8 @@ Importing this module registers ``Arena-v0`` (``gymnasium.make("Arena-v0")`` for
   ``worlds.corridor_probability`` a corridor with rooms; never the evaluation maps), a random
   start and goal in its free space (in a corridor world: rooms on opposite sides at the two ends),
   dynamic obstacles with random motion, ``lane_fraction`` of them on back-and-forth lanes (along
-  the corridor in a corridor world); count, speed and boxes from the curriculum stage. ``terminated`` on goal and (training)
-  collision, ``truncated`` at the time limit.
+  the corridor in a corridor world); count, speed and boxes from the curriculum stage.
+  ``terminated`` on goal and (training) collision, ``truncated`` at the time limit.
 - Subgoal: from the intermediate planner with A* global plans (as at deployment; batched in
   arena_planners.drl.subgoals), or the goal itself (``subgoal: goal``).
 
@@ -220,7 +220,7 @@ class ArenaWorlds:
         half = max(corridor.width / 2 - hi - 0.05, 0.0)  # lane offsets that keep the obstacle off the walls
         k = int(min(rng.integers(1, 4), n))
         groups = []
-        for lane, count in enumerate(np.bincount(np.arange(n) % k, minlength=k)):
+        for count in np.bincount(np.arange(n) % k, minlength=k):
             across = corridor.centre + rng.uniform(-half, half)
             a0, a1 = b + hi + 0.05 + rng.uniform(0.0, 1.5), size - b - hi - 0.05 - rng.uniform(0.0, 1.5)
             route = ((a0, across), (a1, across))
