@@ -88,7 +88,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, required=True, help="CSV of results (appended; a rerun skips rows in it)")
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
-    seeds = args.seed or [1, 2]
+    seeds = list(dict.fromkeys(args.seed or [1, 2]))
+    args.models = list(dict.fromkeys(args.models))  # a model named twice (shell globs overlap) runs once
     if args.episodes < 1:
         return cli.fail("--episodes must be >= 1")
     cli.stop_on_sigterm()
