@@ -27,6 +27,7 @@ from numba import njit
 from arena_sim import obstacles as obstacles_mod
 from arena_sim.collisions import block_motion, contact_update, wall_clearance
 from arena_sim.episodes import draw_start_goal
+from arena_sim.events import EVENT_SCHEMA
 from arena_sim.lidar import ANGLE_MIN, angle_increment, beam_table, scan_into
 from arena_sim.params import PARAMS_DIR, load_params, param
 from arena_sim.robot import clip_command, integrate, limits_array
@@ -35,7 +36,7 @@ from arena_sim.types import Observation, RobotParams
 from arena_sim.world import World
 
 SIM_PARAMS_FILE = PARAMS_DIR / "simulator.yaml"
-SCHEMA = "arena.event/1"
+SCHEMA = EVENT_SCHEMA  # the events this simulator writes (arena_sim/events.py checks them)
 RUNNING, GOAL, TIMEOUT, COLLISION = 0, 1, 2, 3
 REASONS = ("running", "goal", "timeout", "collision")
 MIN_RANDOM_BUFFER = 4096
