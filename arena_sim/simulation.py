@@ -36,7 +36,6 @@ from arena_sim.types import Observation, RobotParams
 from arena_sim.world import World
 
 SIM_PARAMS_FILE = PARAMS_DIR / "simulator.yaml"
-SCHEMA = EVENT_SCHEMA  # the events this simulator writes (arena_sim/events.py checks them)
 RUNNING, GOAL, TIMEOUT, COLLISION = 0, 1, 2, 3
 REASONS = ("running", "goal", "timeout", "collision")
 MIN_RANDOM_BUFFER = 4096
@@ -371,7 +370,7 @@ class BatchedSimulation:
         scan_into(self.scan[i], self._dstack[self._slot[i]], w.origin[0], w.origin[1], w.resolution,
                   start[0], start[1], start[2], self.robot.lidar_range_max, self._obs[i], k,
                   self._beam_cos, self._beam_sin, np.empty(self.beams))
-        event = {"schema": SCHEMA, "type": "episode_start", "episode": int(episode), "scenario": scenario.name,
+        event = {"schema": EVENT_SCHEMA, "type": "episode_start", "episode": int(episode), "scenario": scenario.name,
                  "seed": seed_json(ss), "start": [float(v) for v in start], "goal": [float(v) for v in goal],
                  "stamp": int(self.stamp[i])}
         return self.observation(i), [event]
@@ -427,10 +426,10 @@ class BatchedSimulation:
         pos = [float(self.pose[i, 0]), float(self.pose[i, 1])]
         if self._n_new[i]:
             if self._new_wall[i]:
-                out.append({"schema": SCHEMA, "type": "collision", "episode": ep, "stamp": stamp, "with": "wall",
+                out.append({"schema": EVENT_SCHEMA, "type": "collision", "episode": ep, "stamp": stamp, "with": "wall",
                             "id": -1, "position": pos})
             for k in np.flatnonzero(self._new_obs[i]):
-                out.append({"schema": SCHEMA, "type": "collision", "episode": ep, "stamp": stamp,
+                out.append({"schema": EVENT_SCHEMA, "type": "collision", "episode": ep, "stamp": stamp,
                             "with": "obstacle", "id": int(k), "position": pos})
             self.collisions[i] += int(self._n_new[i])
             self._collision_positions[i].extend([pos] * int(self._n_new[i]))
@@ -443,7 +442,7 @@ class BatchedSimulation:
         self.running[i] = False
         n = int(self.steps[i])
         traj = self._traj[i, :n + 1].tolist() if self.params.record_trajectory else []
-        return {"schema": SCHEMA, "type": "episode_end", "episode": int(self.episode[i]),
+        return {"schema": EVENT_SCHEMA, "type": "episode_end", "episode": int(self.episode[i]),
                 "stamp": int(self.stamp[i]), "reason": reason, "time_s": n * self.robot.control_dt,
                 "path_m": float(self.path_m[i]), "collisions": int(self.collisions[i]), "trajectory": traj,
                 "collision_positions": [list(p) for p in self._collision_positions[i]]}
