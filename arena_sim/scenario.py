@@ -262,7 +262,7 @@ def _parse_group(g, source: str, key: str) -> ObstacleGroup:
             raise ScenarioError(f"{source}: {key}.mode = {mode!r} must be one of yoyo, loop")
         wps = tuple((float(p[0]), float(p[1])) for p in waypoints)
     else:
-        for k in ("waypoints", "mode"):
+        for k in ("waypoints", "mode", "phase"):
             if k in g:
                 raise ScenarioError(f"{source}: {key}.{k} is only allowed with motion: waypoints")
         wps = ()
@@ -287,8 +287,6 @@ def _parse_group(g, source: str, key: str) -> ObstacleGroup:
     phase = g.get("phase", 0.0)
     if not (phase == "random" or (_is_num(phase) and 0.0 <= phase < 1.0)):
         raise ScenarioError(f"{source}: {key}.phase = {phase!r} must be random or a number in [0, 1)")
-    if "phase" in g and motion != "waypoints":
-        raise ScenarioError(f"{source}: {key}.phase is only allowed with motion: waypoints")
     return ObstacleGroup(count=count, radius=(float(radius[0]), float(radius[1])), speed=float(speed),
                          motion=motion, waypoints=wps, mode=mode if motion == "waypoints" else "yoyo",
                          trigger=trigger, jitter=float(jitter), phase=phase if phase == "random" else float(phase))
