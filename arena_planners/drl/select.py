@@ -44,6 +44,12 @@ def evaluate(model: str, map_: str, obstacles: int, speed: float, seed: int, cel
             "time_s": round(statistics.mean(goals), 1) if goals else ""}
 
 
+def _key(r: dict) -> tuple:
+    """What identifies a row's run: model, cell, seed and episode count."""
+    return (r["model"], r["map"], int(r["obstacles"]), float(r["speed"]), int(r["seed"]), int(r["cell_index"]),
+            int(r["episodes"]))
+
+
 def read_rows(path: Path) -> list[dict]:
     if not path.is_file():
         return []
@@ -93,15 +99,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.episodes < 1:
         return cli.fail("--episodes must be >= 1")
     cli.stop_on_sigterm()
+
+    def run_key(model: str, seed: int) -> tuple:
+        return (model, args.map, args.obstacles, args.speed, seed, args.cell_index, args.episodes)
     try:
         from arena_planners.drl.network import load_model
         for m in args.models:
             load_model(m)  # every file is a loadable model before anything runs
         rows = read_rows(args.out)
-        done = {(r["model"], r["map"], int(r["obstacles"]), float(r["speed"]), int(r["seed"]), int(r["cell_index"]),
-                 int(r["episodes"])) for r in rows}
-        todo = [(m, s) for m in args.models for s in seeds
-                if (m, args.map, args.obstacles, args.speed, s, args.cell_index, args.episodes) not in done]
+        done = {_key(r) for r in rows}
+        todo = [(m, s) for m in args.models for s in seeds if run_key(m, s) not in done]
         args.out.parent.mkdir(parents=True, exist_ok=True)
         new_file = not args.out.is_file() or args.out.stat().st_size == 0
         bar = None if args.no_progress else cli.progress(len(todo) * args.episodes, 0, "select")
@@ -121,9 +128,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"\ninterrupted: finished rows are in {args.out}; rerun the same command to continue", file=sys.stderr)
         return cli.EXIT_INTERRUPTED
-    wanted = [r for r in rows if r["model"] in args.models and int(r["seed"]) in seeds and r["map"] == args.map
-              and int(r["obstacles"]) == args.obstacles and float(r["speed"]) == args.speed
-              and int(r["episodes"]) == args.episodes and int(r["cell_index"]) == args.cell_index]
+    asked = {run_key(m, s) for m in args.models for s in seeds}
+    wanted = [r for r in rows if _key(r) in asked]
     print(ranking(wanted))
     return 0
 
