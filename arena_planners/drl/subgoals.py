@@ -120,6 +120,50 @@ def _horizon(pts, npts, arc, goal, p, r, ratio, sub, found, dist_path):
         sub[i, 1] = pts[i, k, 1] + t * (pts[i, k + 1, 1] - pts[i, k, 1])
 
 
+@njit(cache=True)
+def _observe_kernel(p, stamp, mask, stuck_distance, anchor, anchor_stamp, has_anchor, last_xy, seen):
+    """Move the stuck anchor of every world in ``mask`` that has moved ``stuck_distance`` from it
+    (or has none, or whose clock went back) to its position ``p``; remember ``p`` as last seen."""
+    for i in range(p.shape[0]):
+        if not mask[i]:
+            continue
+        dx = p[i, 0] - anchor[i, 0]
+        dy = p[i, 1] - anchor[i, 1]
+        if not has_anchor[i] or stamp[i] < anchor_stamp[i] or math.sqrt(dx * dx + dy * dy) >= stuck_distance:
+            anchor[i, 0] = p[i, 0]
+            anchor[i, 1] = p[i, 1]
+            anchor_stamp[i] = stamp[i]
+        has_anchor[i] = True
+        last_xy[i, 0] = p[i, 0]
+        last_xy[i, 1] = p[i, 1]
+        seen[i] = True
+
+
+@njit(cache=True)
+def _reasons(npts, stamp, mask, anchor_stamp, dist_path, found, retry_after, t_lim_ns, off_course, reason):
+    """Replan reason of every world (the last matching rule wins, as WaypointGenerator.needs_plan);
+    NONE outside ``mask`` and while a failed plan's retry time has not come. Clears a retry time
+    that has come."""
+    for i in range(npts.shape[0]):
+        r = NONE
+        if npts[i] == 0:
+            r = INITIAL
+        elif not found[i]:
+            r = NO_INTERSECTION
+        elif dist_path[i] > off_course:
+            r = OFF_COURSE
+        elif stamp[i] - anchor_stamp[i] >= t_lim_ns:
+            r = STUCK
+        if retry_after[i] >= 0:
+            if stamp[i] < retry_after[i]:
+                r = NONE
+            elif mask[i]:
+                retry_after[i] = -1
+        if not mask[i]:
+            r = NONE
+        reason[i] = r
+
+
 class BatchedWaypoints:
     """Spatial-horizon subgoals and replan decisions for ``n`` worlds (map frame, m; stamps int ns)."""
 
@@ -177,14 +221,9 @@ class BatchedWaypoints:
         self.retry_after[i] = int(stamp_ns) + self.t_lim_ns
 
     def _observe(self, pose: np.ndarray, stamp: np.ndarray, mask: np.ndarray) -> np.ndarray:
-        p = np.asarray(pose, dtype=np.float64)[:, :2]
-        move = mask & (~self.has_anchor | (stamp < self.anchor_stamp)
-                       | (np.linalg.norm(p - self.anchor, axis=1) >= self.params.stuck_distance))
-        self.anchor[move] = p[move]
-        self.anchor_stamp[move] = stamp[move]
-        self.has_anchor[mask] = True
-        self.last_xy[mask] = p[mask]
-        self.seen[mask] = True
+        p = np.ascontiguousarray(np.asarray(pose, dtype=np.float64)[:, :2])
+        _observe_kernel(p, stamp, mask, self.params.stuck_distance, self.anchor, self.anchor_stamp,
+                        self.has_anchor, self.last_xy, self.seen)
         return p
 
     def _compute(self, p: np.ndarray) -> None:
@@ -198,17 +237,9 @@ class BatchedWaypoints:
         mask = np.ones(self.n, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
         p = self._observe(pose, stamp, mask)
         self._compute(p)
-        reason = np.full(self.n, NONE, dtype=np.int64)
-        has = self.npts > 0
-        stuck = has & (stamp - self.anchor_stamp >= self.t_lim_ns)
-        reason[stuck] = STUCK
-        reason[has & (self._dist > self.params.off_course_distance)] = OFF_COURSE
-        reason[has & ~self._found] = NO_INTERSECTION
-        reason[~has] = INITIAL
-        waiting = self.retry_after >= 0
-        backoff = waiting & (stamp < self.retry_after)
-        self.retry_after[mask & waiting & ~backoff] = -1
-        reason[backoff | ~mask] = NONE
+        reason = np.empty(self.n, dtype=np.int64)
+        _reasons(self.npts, stamp, mask, self.anchor_stamp, self._dist, self._found, self.retry_after,
+                 self.t_lim_ns, self.params.off_course_distance, reason)
         return reason
 
     def update(self, pose: np.ndarray, stamp: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
