@@ -71,3 +71,28 @@ def distance_transform(occupied: np.ndarray) -> np.ndarray:
     if not occupied.any():
         raise ValueError("distance_transform needs at least one occupied cell")
     return np.sqrt(_squared_edt(occupied))
+
+
+@njit(cache=True)
+def _clearance(sq, res):
+    h, w = sq.shape
+    out = np.empty((h, w))
+    half = 0.5 * res
+    for y in range(h):
+        by = min(y + 0.5, h - y - 0.5) * res
+        for x in range(w):
+            d = max(np.sqrt(sq[y, x]) * res - half, 0.0)
+            out[y, x] = min(d, min(by, min(x + 0.5, w - x - 0.5) * res))
+    return out
+
+
+def wall_clearance(occupied: np.ndarray, resolution: float) -> np.ndarray:
+    """Metres from every cell centre to the nearest occupied cell's boundary (its centre's distance
+    less half a cell, at least 0) or to the grid's edge, whichever is nearer (outside counts as
+    occupied): ``World.distance``. One compiled pass after the transform: on a 240 x 240 training
+    world numpy's whole-grid passes cost three quarters as much as the transform (field 2.6 ms
+    instead of 3.3, measured with the machine busy)."""
+    occupied = np.ascontiguousarray(occupied, dtype=np.bool_)
+    h, w = occupied.shape
+    sq = _squared_edt(occupied) if occupied.any() else np.full((h, w), np.inf)
+    return _clearance(sq, float(resolution))

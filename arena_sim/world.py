@@ -15,7 +15,7 @@ import yaml
 from PIL import Image, UnidentifiedImageError
 from scipy import ndimage
 
-from arena_sim.distance_field import distance_transform
+from arena_sim.distance_field import wall_clearance
 from arena_sim.errors import MapError
 from arena_sim.params import MAPS_DIR, YamlLoader
 
@@ -35,18 +35,10 @@ class World:
     def __post_init__(self):
         occ = np.ascontiguousarray(self.occupied, dtype=bool)
         object.__setattr__(self, "occupied", occ)
-        # Distance from each free cell centre to the nearest occupied cell centre, minus
-        # half a cell so it approximates the distance to the occupied cell's boundary.
-        if occ.any():
-            d = distance_transform(occ) * self.resolution - 0.5 * self.resolution
-            d = np.maximum(d, 0.0)
-        else:
-            d = np.full(occ.shape, np.inf)
-        # The grid border counts as occupied (outside is a wall).
-        h, w = occ.shape
-        bx = np.minimum(np.arange(w) + 0.5, w - np.arange(w) - 0.5) * self.resolution
-        by = np.minimum(np.arange(h) + 0.5, h - np.arange(h) - 0.5) * self.resolution
-        d = np.minimum(d, np.minimum(by[:, None], bx[None, :]))
+        # Distance from each free cell centre to the nearest occupied cell centre, minus half a
+        # cell so it approximates the distance to the occupied cell's boundary; the grid border
+        # counts as occupied (outside is a wall).
+        d = wall_clearance(occ, self.resolution)
         d.setflags(write=False)
         object.__setattr__(self, "distance", d)
 

@@ -1,10 +1,11 @@
-"""The compiled distance transform equals scipy's exact EDT, on random grids and the maps."""
+"""The compiled distance transform equals scipy's exact EDT, on random grids and the maps; the
+world's clearance field is that transform turned into metres to the cell boundary or grid edge."""
 import numpy as np
 import pytest
 from scipy import ndimage
 
 from arena_planners.drl.worlds import WorldParams, corridor_world, random_world
-from arena_sim.distance_field import distance_transform
+from arena_sim.distance_field import distance_transform, wall_clearance
 from arena_sim.world import World
 
 
@@ -35,3 +36,26 @@ def test_hand_made_distances_and_the_empty_grid():
     assert distance_transform(np.ones((3, 3), dtype=bool)).max() == 0
     with pytest.raises(ValueError, match="occupied cell"):
         distance_transform(np.zeros((4, 4), dtype=bool))
+
+
+def _clearance_reference(occ, res):
+    """World.distance as numpy whole-grid passes: centre distance less half a cell, then the edge."""
+    d = np.maximum(distance_transform(occ) * res - 0.5 * res, 0.0) if occ.any() else np.full(occ.shape, np.inf)
+    h, w = occ.shape
+    bx = np.minimum(np.arange(w) + 0.5, w - np.arange(w) - 0.5) * res
+    by = np.minimum(np.arange(h) + 0.5, h - np.arange(h) - 0.5) * res
+    return np.minimum(d, np.minimum(by[:, None], bx[None, :]))
+
+
+def test_wall_clearance_is_the_transform_in_metres_with_the_grid_edge_as_a_wall():
+    rng = np.random.default_rng(1)
+    grids = [rng.random(tuple(rng.integers(1, 40, size=2))) < rng.choice([0.0, 0.01, 0.3]) for _ in range(100)]
+    grids.append(random_world(WorldParams(), rng, boxes=3).occupied)
+    for occ in grids:
+        for res in (0.05, 0.1, 0.037):
+            np.testing.assert_array_equal(wall_clearance(occ, res), _clearance_reference(occ, res))
+    free = wall_clearance(np.zeros((3, 5), dtype=bool), 0.1)  # no wall: the grid edge alone
+    np.testing.assert_allclose(free[1], [0.05, 0.15, 0.15, 0.15, 0.05])
+    wall = np.zeros((1, 9), dtype=bool)
+    wall[0, 0] = True
+    assert wall_clearance(wall, 1.0)[0, 0] == 0.0  # an occupied cell
