@@ -183,11 +183,28 @@ def route_position(waypoints: np.ndarray, mode: str, s: float) -> tuple[np.ndarr
 
 def route_clear(world, route: np.ndarray, mode: str, r: float) -> bool:
     """True when a disc of radius ``r`` [m] following ``route`` (yoyo or loop) never touches a wall."""
-    dist, (ox, oy), res = world.distance, world.origin, world.resolution
-    if np.any(world.clearance(route) < r + res):
-        return False
-    legs = list(route) + ([route[0]] if mode == "loop" and len(route) > 2 else [])
-    return all(segment_clear(dist, ox, oy, res, a[0], a[1], b[0], b[1], r) for a, b in zip(legs[:-1], legs[1:]))
+    pts = np.ascontiguousarray(route, dtype=np.float64).reshape(-1, 2)
+    return _route_clear(world.distance, float(world.origin[0]), float(world.origin[1]), float(world.resolution),
+                        pts, mode == "loop", float(r))
+
+
+@njit(cache=True)
+def _route_clear(dist, ox, oy, res, pts, loop, r):
+    # Every vertex reads at least r + res on the field (outside the grid: never), then every leg is
+    # swept (segment_clear); a loop of three or more vertices also closes back to the first.
+    h, w = dist.shape
+    n = pts.shape[0]
+    for k in range(n):
+        ix = int(math.floor((pts[k, 0] - ox) / res))
+        iy = int(math.floor((pts[k, 1] - oy) / res))
+        if ix < 0 or iy < 0 or ix >= w or iy >= h or dist[iy, ix] < r + res:
+            return False
+    legs = n - 1 + (1 if loop and n > 2 else 0)
+    for k in range(legs):
+        j = (k + 1) % n
+        if not segment_clear(dist, ox, oy, res, pts[k, 0], pts[k, 1], pts[j, 0], pts[j, 1], r):
+            return False
+    return True
 
 
 def _random_phase(route, g, start_xy, robot_radius: float, clearance: float, rng) -> float:
