@@ -40,7 +40,7 @@ from arena_planners.drl.observation import action_to_command, observation_vector
 from arena_planners.drl.reward import RewardParams, reward_terms, total
 from arena_planners.drl.subgoals import BatchedWaypoints
 from arena_planners.drl.worlds import Corridor, WorldParams, corridor_world, random_world
-from arena_sim.episodes import largest_component
+from arena_sim.episodes import largest_component_cells
 from arena_sim.errors import ArenaError, PlanningError
 from arena_sim.obstacles import route_clear
 from arena_sim.params import param
@@ -144,7 +144,7 @@ class ArenaWorlds:
                     world, corridor = corridor_world(self.world_params, rng, boxes=stage.boxes)
                 else:
                     world = random_world(self.world_params, rng, boxes=stage.boxes, walls_max=stage.walls)
-                free = np.flatnonzero(largest_component(world, radius).ravel())
+                free = largest_component_cells(world, radius)
                 if free.size < 2:
                     continue
                 self._worlds[i], self._free[i], self.world_age[i] = world, free, 0

@@ -57,6 +57,16 @@ def largest_component(world: World, radius: float) -> np.ndarray:
     return _cached(world, ("largest", radius), make)
 
 
+def largest_component_cells(world: World, radius: float) -> np.ndarray:
+    """Flat indices (``np.flatnonzero``) of ``largest_component``: sampling from them skips a
+    whole-grid scan per draw."""
+    def make():
+        cells = np.flatnonzero(largest_component(world, radius).ravel())
+        cells.setflags(write=False)  # shared by every caller
+        return cells
+    return _cached(world, ("largest_cells", radius), make)
+
+
 @njit(cache=True)
 def _dijkstra(free, sy, sx, res):
     h, w = free.shape

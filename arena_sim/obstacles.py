@@ -229,7 +229,7 @@ def spawn(world, scenario, start_xy, robot_radius: float, rng: np.random.Generat
     Returns arrays with one row per obstacle: obs (k, 5), speed, kind, target, prev,
     waypoints (k, M, 2), nwp, wpi, wdir, active, trig (k, 3).
     """
-    from arena_sim.episodes import largest_component  # cached per world
+    from arena_sim.episodes import largest_component_cells  # cached per world
 
     start_xy = np.asarray(start_xy, dtype=float)[:2]
     rows = []
@@ -245,17 +245,17 @@ def spawn(world, scenario, start_xy, robot_radius: float, rng: np.random.Generat
             r = float(rng.uniform(g.radius[0], g.radius[1]))
             row = {"r": r, "speed": g.speed, "wp": np.zeros((1, 2)), "nwp": 0, "wpi": 0, "wdir": 1}
             if g.motion == "random":
-                comp = largest_component(world, g.radius[1])
+                comp = largest_component_cells(world, g.radius[1])
                 best = None
                 for _ in range(50):
-                    p = world.sample_free(rng, comp)[0]
+                    p = world.sample_cells(rng, comp)[0]
                     if np.hypot(*(p - start_xy)) < robot_radius + r + start_clearance:
                         continue
                     best = p
                     if all(np.hypot(p[0] - qx, p[1] - qy) > r + qr + 0.1 for qx, qy, qr in placed):
                         break
                 if best is None:
-                    best = world.sample_free(rng, comp)[0]
+                    best = world.sample_cells(rng, comp)[0]
                 row.update(pos=best, kind=RANDOM, target=best.copy(), prev=best.copy())
             else:
                 route = base

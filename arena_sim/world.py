@@ -107,11 +107,15 @@ class World:
 
     def sample_free(self, rng: np.random.Generator, mask: np.ndarray, n: int = 1) -> np.ndarray:
         """``n`` cell centres drawn uniformly from ``mask``, as (n, 2) metres."""
-        flat = np.flatnonzero(mask.ravel())
-        if flat.size == 0:
+        return self.sample_cells(rng, np.flatnonzero(mask.ravel()), n)
+
+    def sample_cells(self, rng: np.random.Generator, cells: np.ndarray, n: int = 1) -> np.ndarray:
+        """``n`` centres drawn uniformly from flat cell indices ``cells`` (``np.flatnonzero`` of a
+        mask; the same draws as ``sample_free`` on that mask), as (n, 2) metres."""
+        if cells.size == 0:
             raise MapError(f"{self.source or self.name}: no free space to sample from")
-        idx = flat[rng.integers(0, flat.size, size=n)]
-        iy, ix = np.unravel_index(idx, mask.shape)
+        idx = cells[rng.integers(0, cells.size, size=n)]
+        iy, ix = np.divmod(idx, self.occupied.shape[1])
         return self.cell_to_world(np.stack([ix, iy], axis=1))
 
     # --- map_server I/O -------------------------------------------------------------

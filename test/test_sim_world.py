@@ -85,3 +85,14 @@ def test_shipped_maps():
 def test_map_yaml_reads_an_exponent_resolution_as_a_number(tmp_path):
     w = World.from_yaml(write_map(tmp_path, GOOD.replace("resolution: 0.1", "resolution: 1e-1")))
     assert w.resolution == pytest.approx(0.1) and w.width_m == pytest.approx(3.0)
+
+
+def test_sampling_from_cell_indices_draws_what_sampling_from_the_mask_draws():
+    world = World.from_name_or_path("office")
+    mask = world.distance >= 0.4
+    a = world.sample_free(np.random.default_rng(5), mask, n=50)
+    b = world.sample_cells(np.random.default_rng(5), np.flatnonzero(mask), n=50)
+    np.testing.assert_array_equal(a, b)
+    assert np.all(world.distance[tuple(world.world_to_cell(a)[:, ::-1].T)] >= 0.4)  # all inside the mask
+    with pytest.raises(MapError, match="no free space"):
+        world.sample_cells(np.random.default_rng(0), np.zeros(0, dtype=np.int64))
