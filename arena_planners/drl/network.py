@@ -102,9 +102,17 @@ class ActorCritic(nn.Module):
         return self.actor_mean(y), self.critic(y).squeeze(-1), h.squeeze(0)
 
     def step(self, obs: torch.Tensor, h: torch.Tensor, starts: torch.Tensor):
-        """One step for N worlds: obs (N, S+2), h (N, H), starts (N,) -> mean (N, 2), value (N,), h'."""
-        mean, value, h = self.sequence(obs.unsqueeze(0), h, starts.unsqueeze(0))
-        return mean[0], value[0], h
+        """One step for N worlds: obs (N, S+2), h (N, H), starts (N,) -> mean (N, 2), value (N,), h'.
+
+        The same numbers as ``sequence`` over one step, with the GRU's own weights in one
+        ``torch.gru_cell`` call (the cell nn.GRUCell runs), which skips nn.GRU's sequence set-up:
+        this runs every control step of training and deployment.
+        """
+        x = self.body(self.features(obs))
+        h = h * (~starts).to(x.dtype).unsqueeze(-1)
+        m = self.memory
+        h = torch.gru_cell(x, h, m.weight_ih_l0, m.weight_hh_l0, m.bias_ih_l0, m.bias_hh_l0)
+        return self.actor_mean(h), self.critic(h).squeeze(-1), h
 
     def distribution(self, mean: torch.Tensor) -> torch.distributions.Normal:
         # No argument checks: they cost more than the log-prob itself at 64 worlds per step.
