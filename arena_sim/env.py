@@ -39,13 +39,12 @@ from arena_planners.drl.curriculum import Stage
 from arena_planners.drl.observation import action_to_command, observation_vector
 from arena_planners.drl.reward import RewardParams, reward_terms, total
 from arena_planners.drl.subgoals import BatchedWaypoints
-from arena_planners.drl.worlds import Corridor, WorldParams, corridor_world, random_world
-from arena_sim.episodes import largest_component_cells
-from arena_sim.errors import ArenaError, PlanningError
-from arena_sim.obstacles import route_clear
+from arena_planners.drl.worlds import Corridor, WorldParams
+from arena_sim.errors import PlanningError
 from arena_sim.params import param
-from arena_sim.scenario import ObstacleGroup, Scenario
+from arena_sim.scenario import Scenario
 from arena_sim.simulation import GOAL, REASONS as SIM_REASONS, BatchedSimulation, SimParams, as_seed_sequence
+from arena_sim.training_episodes import EpisodeDrawer
 from arena_sim.types import RobotParams
 from arena_waypoint.waypoint import WaypointParams
 
@@ -117,6 +116,7 @@ class ArenaWorlds:
         self._worlds = [None] * self.n
         self._free: list[np.ndarray | None] = [None] * self.n
         self._corridors: list[Corridor | None] = [None] * self.n
+        self.drawer = EpisodeDrawer(self.env, self.world_params, self.robot.radius)
         self.subgoal = np.zeros((self.n, 2))
         s = self.env.scan_size
         low = np.concatenate([np.zeros(s), [0.0, -np.pi]]).astype(np.float32)
@@ -131,140 +131,26 @@ class ArenaWorlds:
         self.world_age[:] = 0
         self._worlds = [None] * self.n
 
+    def close(self) -> None:
+        """Stop the simulator's threads."""
+        self.sim.close()
+
     def reset_world(self, i: int) -> None:
         """Start the next episode of world i (a new random world every ``world_episodes`` episodes)."""
         ss = np.random.SeedSequence(self.root.entropy, spawn_key=tuple(self.root.spawn_key) + (i, int(self.episode[i])))
-        rng = np.random.default_rng(np.random.SeedSequence(ss.entropy, spawn_key=ss.spawn_key + (0,)))
-        stage, env, radius = self.stage, self.env, self.robot.radius
-        for _attempt in range(20):
-            if self._worlds[i] is None or self.world_age[i] >= env.world_episodes:
-                corridor = None
-                p_corridor = self.world_params.corridor_probability
-                if p_corridor > 0 and rng.random() < p_corridor:  # no draw at 0: old runs stay reproducible
-                    world, corridor = corridor_world(self.world_params, rng, boxes=stage.boxes)
-                else:
-                    world = random_world(self.world_params, rng, boxes=stage.boxes, walls_max=stage.walls)
-                free = largest_component_cells(world, radius)
-                if free.size < 2:
-                    continue
-                self._worlds[i], self._free[i], self.world_age[i] = world, free, 0
-                self._corridors[i] = corridor
-            world, free, corridor = self._worlds[i], self._free[i], self._corridors[i]
-            if corridor is None:
-                start, goal = self._start_goal(world, free, rng)
-            else:
-                start, goal = self._room_to_room(world, free, corridor, rng)
-            if start is not None:
-                break
-            self._worlds[i] = None  # no pair at that distance in this world: draw another
-        else:
-            raise ArenaError("could not draw a training world with a start and goal "
-                             f"{env.goal_distance_min}-{env.goal_distance_max} m apart (check env/worlds parameters)")
-        groups = ()
-        if stage.obstacles > 0:
-            n_lanes = int(round(stage.obstacles * env.lane_fraction))
-            if corridor is None:
-                lanes = self._lanes(world, start, goal, n_lanes, stage.speed, rng)
-            else:
-                lanes = self._corridor_lanes(corridor, n_lanes, stage.speed, rng)
-            wander = stage.obstacles - sum(g.count for g in lanes)
-            groups = tuple(lanes) + ((ObstacleGroup(count=wander, radius=tuple(env.obstacle_radius),
-                                                    speed=stage.speed),) if wander else ())
-        scenario = Scenario(name=f"training_stage_{stage.index}", start=tuple(start), goal=tuple(goal),
-                            obstacles=groups, source="<training>")
-        self.sim.reset_world(i, np.random.SeedSequence(ss.entropy, spawn_key=ss.spawn_key + (1,)), world=world,
+        due = self._worlds[i] is None or self.world_age[i] >= self.env.world_episodes
+        draw = self.drawer.draw(ss, self.stage, None if due else (self._worlds[i], self._free[i], self._corridors[i]))
+        if draw.fresh:
+            self._worlds[i], self._free[i], self._corridors[i] = draw.world, draw.free, draw.corridor
+            self.world_age[i] = 0
+        scenario = Scenario(name=f"training_stage_{self.stage.index}", start=tuple(draw.start), goal=tuple(draw.goal),
+                            obstacles=draw.groups, source="<training>")
+        self.sim.reset_world(i, np.random.SeedSequence(ss.entropy, spawn_key=ss.spawn_key + (1,)), world=draw.world,
                              scenario=scenario, episode=int(self.episode[i]))
-        self.waypoints.reset(i, goal)
-        self.episode_stage[i] = stage.index
+        self.waypoints.reset(i, draw.goal)
+        self.episode_stage[i] = self.stage.index
         self.episode[i] += 1
         self.world_age[i] += 1
-
-    def _lanes(self, world, start, goal, n: int, speed: float, rng: np.random.Generator) -> list[ObstacleGroup]:
-        """Up to ``n`` one-obstacle groups going back and forth (yoyo) on straight lanes.
-
-        Each lane passes through a random point of the start-goal segment, along it (head-on and
-        overtaking traffic, as in a corridor) or across it at a random angle; the obstacle starts
-        at one end, at a random distance from where the robot will meet it. A lane that would
-        touch a wall, or start within 1 m of the robot, is drawn again, shorter, up to 8 times; then
-        that obstacle wanders instead.
-        """
-        start_xy, goal_xy = np.asarray(start[:2], dtype=float), np.asarray(goal, dtype=float)
-        axis = np.arctan2(*(goal_xy - start_xy)[::-1])
-        lo, hi = self.env.obstacle_radius
-        lanes = []
-        for _ in range(n):
-            for attempt in range(8):  # shorter lanes fit between walls more often
-                meet = start_xy + rng.uniform(0.2, 0.9) * (goal_xy - start_xy)
-                heading = axis if rng.random() < 0.5 else axis + rng.uniform(np.pi / 4, 3 * np.pi / 4)
-                u = np.array([np.cos(heading), np.sin(heading)])
-                length = rng.uniform(*self.env.lane_length) * (1.0 - attempt / 10.0)
-                before = rng.uniform(0.0, length)
-                route = np.stack([meet - before * u, meet + (length - before) * u])
-                if rng.random() < 0.5:
-                    route = route[::-1]
-                if (np.linalg.norm(route[0] - start_xy) >= self.robot.radius + hi + 1.0
-                        and route_clear(world, route, "yoyo", hi)):
-                    lanes.append(ObstacleGroup(count=1, radius=(lo, hi), speed=speed, motion="waypoints",
-                                               waypoints=tuple(map(tuple, route)), mode="yoyo"))
-                    break
-        return lanes
-
-    def _corridor_lanes(self, corridor: Corridor, n: int, speed: float, rng: np.random.Generator) -> list[ObstacleGroup]:
-        """``n`` obstacles going back and forth along a corridor world's corridor on one to three
-        lanes at random offsets (the office pattern: traffic the robot meets head-on or overtakes
-        on its way along the corridor), each lane's obstacles spread along it."""
-        if n <= 0:
-            return []
-        lo, hi = self.env.obstacle_radius
-        size, b = self.world_params.size, self.world_params.border
-        half = max(corridor.width / 2 - hi - 0.05, 0.0)  # lane offsets that keep the obstacle off the walls
-        k = int(min(rng.integers(1, 4), n))
-        groups = []
-        for count in np.bincount(np.arange(n) % k, minlength=k):
-            across = corridor.centre + rng.uniform(-half, half)
-            a0, a1 = b + hi + 0.05 + rng.uniform(0.0, 1.5), size - b - hi - 0.05 - rng.uniform(0.0, 1.5)
-            route = ((a0, across), (a1, across))
-            if corridor.vertical:
-                route = tuple((y, x) for x, y in route)
-            if rng.random() < 0.5:
-                route = route[::-1]
-            groups.append(ObstacleGroup(count=int(count), radius=(lo, hi), speed=speed, motion="waypoints",
-                                        waypoints=route, mode="yoyo"))
-        return groups
-
-    def _room_to_room(self, world, free: np.ndarray, corridor: Corridor, rng: np.random.Generator):
-        """Start in a room near one end of the corridor and goal in a room on the other side near
-        the other end (as in the office map), so the way runs along the corridor (or (None, None)
-        when such a room is not reachable)."""
-        h, w = world.shape
-        iy, ix = np.divmod(free, w)
-        xy = world.cell_to_world(np.stack([ix, iy], axis=1))
-        along, across = (xy[:, 1], xy[:, 0]) if corridor.vertical else (xy[:, 0], xy[:, 1])
-        size, off = self.world_params.size, corridor.width / 2 + self.world_params.wall_thickness + 0.3
-        side = 1.0 if rng.random() < 0.5 else -1.0  # the start's side of the corridor
-        rooms = [side * (across - corridor.centre) > off, -side * (across - corridor.centre) > off]
-        ends = [along < size * 0.3, along > size * 0.7]
-        if rng.random() < 0.5:
-            ends.reverse()
-        ends = [np.flatnonzero(rooms[0] & ends[0]), np.flatnonzero(rooms[1] & ends[1])]
-        if ends[0].size == 0 or ends[1].size == 0:
-            return None, None
-        s, g = xy[rng.choice(ends[0])], xy[rng.choice(ends[1])]
-        return np.array([s[0], s[1], rng.uniform(-np.pi, np.pi)]), g
-
-    def _start_goal(self, world, free: np.ndarray, rng: np.random.Generator):
-        """A start (x, y, theta) and goal (x, y) in the free space, distance within the range, or (None, None)."""
-        h, w = world.shape
-        lo, hi = self.env.goal_distance_min, self.env.goal_distance_max
-        cand = free[rng.integers(0, free.size, size=64)]
-        iy, ix = np.divmod(cand, w)
-        xy = world.cell_to_world(np.stack([ix, iy], axis=1))
-        d = np.linalg.norm(xy[1:] - xy[0], axis=1)
-        ok = np.flatnonzero((d >= lo) & (d <= hi))
-        if ok.size == 0:
-            return None, None
-        g = xy[1 + ok[0]]
-        return np.array([xy[0, 0], xy[0, 1], rng.uniform(-np.pi, np.pi)]), g
 
     # -- per step ---------------------------------------------------------------------------------
     def update_subgoals(self, mask: np.ndarray) -> None:
@@ -328,6 +214,9 @@ class ArenaEnv(gymnasium.Env):
         self.core.update_subgoals(np.ones(1, dtype=bool))
         return self.core.observations()[0], {"episode_stage": int(self.core.episode_stage[0])}
 
+    def close(self):
+        self.core.close()
+
     def step(self, action):
         obs, rew, term, trunc, terms, reason = self.core.step(np.asarray(action).reshape(1, 2))
         info = {"reward_terms": {k: float(v[0]) for k, v in terms.items()}, "reason": SIM_REASONS[int(reason[0])]}
@@ -353,6 +242,9 @@ class ArenaVectorEnv(VectorEnv):
         self.single_action_space = self.core.action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
+
+    def close_extras(self, **kwargs) -> None:
+        self.core.close()
 
     def set_stage(self, stage: Stage) -> None:
         """Episodes starting from now on use ``stage`` (obstacles, speed, boxes)."""

@@ -8,11 +8,13 @@ memory size (our GRU hidden size = RecurrentPPO's LSTM hidden size), torch on on
 - ``sb3_ppo``: stable-baselines3 PPO with an MLP policy (no memory),
 - ``sb3_recurrent_ppo``: sb3-contrib RecurrentPPO (LSTM).
 SB3 steps the same vector env through a thin VecEnv adapter (no per-world Python on our side).
-env-steps/s count simulation + inference + updates; medians over ``--repeats`` rollout+update
-cycles after one warm-up cycle (the machine is shared and noisy). Ratios are within this run.
-Last line: ``RESULT train_env_steps_per_s=<n> steps/s``.
+env-steps/s count simulation + inference + updates of one rollout+update cycle. The trainers take
+turns, one cycle each per round (the order rotating), after one warm-up cycle each, so a change
+in the machine's load hits all of them alike (this machine is shared and noisy); each ratio is the
+median over rounds of the ratio within the round. Last line:
+``RESULT train_env_steps_per_s=<n> steps/s``.
 
-    .venv/bin/python bench/train_throughput.py [--repeats 3] [--stage 3] [--skip-sb3]
+    .venv/bin/python bench/train_throughput.py [--repeats 7] [--stage 3] [--skip-sb3]
 """
 from __future__ import annotations
 
@@ -37,7 +39,8 @@ def make_env(cfg, stage, seed):
     return env
 
 
-def bench_arena(cfg, stage, seed, repeats) -> list[float]:
+def arena_trainer(cfg, stage, seed):
+    """One rollout+update cycle of our trainer per call."""
     robot = RobotParams.load()
     torch.manual_seed(seed)
     net = ActorCritic(NetworkConfig(scan_size=cfg.env.scan_size, range_max=robot.lidar_range_max,
@@ -45,14 +48,11 @@ def bench_arena(cfg, stage, seed, repeats) -> list[float]:
     ppo = PPO(cfg.ppo, net, seed=seed)
     env = make_env(cfg, stage, seed)
     ppo.begin(env.core.observations())
-    rates = []
-    for k in range(repeats + 1):
-        t0 = time.perf_counter()
+
+    def cycle():
         ppo.collect(env)
         ppo.update()
-        if k:  # the first cycle compiles and warms caches
-            rates.append(cfg.ppo.batch_size / (time.perf_counter() - t0))
-    return rates
+    return cycle
 
 
 class ArenaSB3VecEnv:
@@ -101,7 +101,8 @@ class ArenaSB3VecEnv:
         return _Vec()
 
 
-def bench_sb3(cfg, stage, seed, repeats, recurrent: bool) -> list[float]:
+def sb3_trainer(cfg, stage, seed, recurrent: bool):
+    """One rollout+update cycle of an SB3 trainer per call (``learn`` over one batch)."""
     p = cfg.ppo
     venv = ArenaSB3VecEnv.build(make_env(cfg, stage, seed))
     common = dict(n_steps=p.rollout_steps, batch_size=p.minibatch_size, n_epochs=p.update_epochs, gamma=p.gamma,
@@ -116,20 +117,30 @@ def bench_sb3(cfg, stage, seed, repeats, recurrent: bool) -> list[float]:
     else:
         from stable_baselines3 import PPO as SB3PPO
         model = SB3PPO("MlpPolicy", venv, policy_kwargs=dict(net_arch=arch), **common)
-    rates = []
-    for k in range(repeats + 1):
-        t0 = time.perf_counter()
+
+    def cycle():
         model.learn(total_timesteps=p.batch_size, reset_num_timesteps=False)
-        if k:
-            rates.append(p.batch_size / (time.perf_counter() - t0))
+    return cycle
+
+
+def run_rounds(trainers: dict, batch: int, rounds: int) -> dict[str, list[float]]:
+    """env-steps/s of every trainer in every round (one cycle each, the order rotating per round)."""
+    names = list(trainers)
+    for name in names:  # warm-up: compiles, fills caches
+        trainers[name]()
+    rates = {name: [] for name in names}
+    for r in range(rounds):
+        for name in names[r % len(names):] + names[:r % len(names)]:
+            t0 = time.perf_counter()
+            trainers[name]()
+            rates[name].append(batch / (time.perf_counter() - t0))
     return rates
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--config", default=str(DEFAULT_CONFIG))
-    ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--sb3-repeats", type=int, default=1, help="cycles for the (slow) SB3 trainers")
+    ap.add_argument("--repeats", type=int, default=7, help="rounds (one cycle of every trainer each)")
     ap.add_argument("--stage", type=int, default=3, help="curriculum stage held fixed during the benchmark")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--skip-sb3", action="store_true")
@@ -143,19 +154,20 @@ def main() -> None:
     print(f"{p.num_worlds} worlds, rollout {p.rollout_steps}, minibatch {p.minibatch_size}, {p.update_epochs} epochs, "
           f"memory {cfg.train.network_memory_size}; stage {stage.index}: {stage.obstacles} obstacles at "
           f"{stage.speed} m/s, {stage.boxes} boxes, up to {stage.walls} walls; subgoal {cfg.env.subgoal}")
-    results = {}
-    results["arena"] = bench_arena(cfg, stage, args.seed, args.repeats)
-    print(f"arena PPO+GRU        {statistics.median(results['arena']):8.0f} env-steps/s  "
-          f"(cycles: {', '.join(f'{r:.0f}' for r in results['arena'])})", flush=True)
+    trainers = {"arena": arena_trainer(cfg, stage, args.seed)}
     if not args.skip_sb3:
-        for name, rec in (("sb3_ppo", False), ("sb3_recurrent_ppo", True)):
-            results[name] = bench_sb3(cfg, stage, args.seed, args.sb3_repeats, rec)
-            print(f"{name:20s} {statistics.median(results[name]):8.0f} env-steps/s  "
-                  f"(cycles: {', '.join(f'{r:.0f}' for r in results[name])})", flush=True)
-        ours = statistics.median(results["arena"])
-        print(f"ratio arena / sb3 PPO (MLP)      {ours / statistics.median(results['sb3_ppo']):.2f}x")
-        print(f"ratio arena / sb3 RecurrentPPO   {ours / statistics.median(results['sb3_recurrent_ppo']):.2f}x")
-    print(f"RESULT train_env_steps_per_s={statistics.median(results['arena']):.0f} steps/s")
+        trainers["sb3_ppo"] = sb3_trainer(cfg, stage, args.seed, recurrent=False)
+        trainers["sb3_recurrent_ppo"] = sb3_trainer(cfg, stage, args.seed, recurrent=True)
+    rates = run_rounds(trainers, p.batch_size, args.repeats)
+    labels = {"arena": "arena PPO+GRU", "sb3_ppo": "sb3_ppo", "sb3_recurrent_ppo": "sb3_recurrent_ppo"}
+    for name, r in rates.items():
+        print(f"{labels[name]:20s} {statistics.median(r):8.0f} env-steps/s  (rounds: {', '.join(f'{x:.0f}' for x in r)})")
+    for name, label in (("sb3_ppo", "sb3 PPO (MLP)     "), ("sb3_recurrent_ppo", "sb3 RecurrentPPO  ")):
+        if name in rates:
+            within = [a / b for a, b in zip(rates["arena"], rates[name])]
+            print(f"ratio arena / {label} {statistics.median(within):.2f}x  "
+                  f"(rounds: {', '.join(f'{x:.2f}' for x in within)})")
+    print(f"RESULT train_env_steps_per_s={statistics.median(rates['arena']):.0f} steps/s")
 
 
 if __name__ == "__main__":

@@ -84,7 +84,7 @@ def test_corridor_lanes_run_along_the_corridor_clear_of_its_walls_with_every_lan
         aw.reset_world(i)
         world, c = aw._worlds[i], aw._corridors[i]
         rng = np.random.default_rng(e)
-        lanes = aw._corridor_lanes(c, 4, 0.2, rng)
+        lanes = aw.drawer.corridor_lanes(c, 4, 0.2, rng)
         assert sum(g.count for g in lanes) == 4
         lanes_seen.add(len(lanes))
         for g in lanes:
@@ -97,7 +97,7 @@ def test_corridor_lanes_run_along_the_corridor_clear_of_its_walls_with_every_lan
             assert route_clear(world, route, "yoyo", g.radius[1])
         assert aw.sim.observation(i).obstacles.shape[0] == STAGE.obstacles
     assert lanes_seen == {1, 2, 3}
-    assert aw._corridor_lanes(c, 0, 0.2, np.random.default_rng(0)) == []
+    assert aw.drawer.corridor_lanes(c, 0, 0.2, np.random.default_rng(0)) == []
 
 
 def test_corridor_probability_mixes_the_two_kinds_and_zero_draws_none():

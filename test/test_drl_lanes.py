@@ -19,14 +19,14 @@ def _episodes(lane_fraction, n=40, seed=3):
     aw = ArenaWorlds(4, stage=STAGE, env=EnvParams(lane_fraction=lane_fraction))
     aw.seed(seed)
     made = []
-    real = aw._lanes
+    real = aw.drawer.lanes
 
     def spy(world, start, goal, count, speed, rng):
         lanes = real(world, start, goal, count, speed, rng)
         made.append((world, np.asarray(start), np.asarray(goal), count, lanes))
         return lanes
 
-    aw._lanes = spy
+    aw.drawer.lanes = spy
     for e in range(n):
         aw.reset_world(e % 4)
     return aw, made
