@@ -86,7 +86,12 @@ class ActorCritic(nn.Module):
         begins at that step (its state is zeroed first). Returns mean (T, B, 2), value (T, B),
         and the state after the last step (B, H).
         """
-        x = self.body(self.features(obs))
+        return self.sequence_of_inputs(self.features(obs), h0, starts)
+
+    def sequence_of_inputs(self, inputs: torch.Tensor, h0: torch.Tensor, starts: torch.Tensor):
+        """``sequence`` from normalised inputs ``features(obs)`` (T, B, S+3): the PPO update
+        normalises a rollout once instead of once per minibatch and epoch."""
+        x = self.body(inputs)
         keep = (~starts).to(x.dtype).unsqueeze(-1)  # (T, B, 1)
         # The GRU runs fused between the steps where some episode restarts; at such a step the
         # restarting worlds' state is zeroed. Same result as a per-step loop, far fewer calls.

@@ -180,6 +180,7 @@ class PPO:
             self.optimizer.param_groups[0]["lr"] = p.learning_rate * max(0.0, 1.0 - progress)
         self._adv, self._ret = self.advantages()
         seq = self.sequences()
+        seq["inputs"] = net.features(seq["obs"])  # no parameters in it: once per update
         n_seq = seq["h0"].shape[0]
         n_mb = p.batch_size // p.minibatch_size
         clipfracs, kls = [], []
@@ -188,7 +189,7 @@ class PPO:
             perm = torch.randperm(n_seq, generator=self.gen)
             for mb in torch.tensor_split(perm, n_mb):
                 m = seq["mask"][:, mb]
-                mean, value, _ = net.sequence(seq["obs"][:, mb], seq["h0"][mb], seq["starts"][:, mb])
+                mean, value, _ = net.sequence_of_inputs(seq["inputs"][:, mb], seq["h0"][mb], seq["starts"][:, mb])
                 dist = net.distribution(mean[m])
                 logprob = dist.log_prob(seq["actions"][:, mb][m]).sum(-1)
                 logratio = logprob - seq["logprobs"][:, mb][m]
