@@ -14,6 +14,7 @@ from arena_eval.episode import run_episode
 from arena_eval.metrics import EpisodeCollector, EpisodeRecord
 from arena_eval.results import CellKey
 from arena_eval.seeds import episode_seed
+from arena_sim.errors import ConfigError
 from arena_sim.params import PARAMS_DIR, load_params
 from arena_sim.types import RobotParams
 
@@ -35,6 +36,8 @@ class CellSpec:
     waypoint_mode: str | None = None  # None: as in params/waypoint.yaml
     codec_roundtrip: bool = True
     planner_params: tuple[tuple[str, object], ...] = ()  # overrides of params/<planner>.yaml, e.g. model_path
+    global_planner_params: tuple[tuple[str, object], ...] = ()  # overrides of params/global_planner.yaml
+    waypoint_params: tuple[tuple[str, object], ...] = ()  # overrides of params/waypoint.yaml
 
     @property
     def key(self) -> CellKey:
@@ -70,9 +73,13 @@ class CellRunner:
                            int(spec.seed))
         sim_params = load_params(SimParams, PARAMS_DIR / "simulator.yaml", "simulator")
         self.sim = Simulation(self.world, self.scenario, robot, sim_params)
-        overrides = {"mode": spec.waypoint_mode} if spec.waypoint_mode else None
+        overrides = dict(spec.waypoint_params)
+        if spec.waypoint_mode:
+            if overrides.get("mode", spec.waypoint_mode) != spec.waypoint_mode:
+                raise ConfigError(f"waypoint mode given twice: '{spec.waypoint_mode}' and '{overrides['mode']}'")
+            overrides["mode"] = spec.waypoint_mode
         self.waypoint = WaypointGenerator(load_params(WaypointParams, PARAMS_DIR / "waypoint.yaml",
-                                                      "waypoint_generator", overrides))
+                                                      "waypoint_generator", overrides or None))
         # The global planner node plans on /map as decoded (float32 resolution on the wire).
         if spec.codec_roundtrip:
             from arena_sim import codec
@@ -80,7 +87,7 @@ class CellRunner:
         else:
             self.planner_world = self.world
         self.global_planner = AStarPlanner(robot, load_params(AStarParams, PARAMS_DIR / "global_planner.yaml",
-                                                               "global_planner"))
+                                                               "global_planner", dict(spec.global_planner_params) or None))
 
     def run(self, episode: int) -> EpisodeRecord:
         """Run episode ``episode`` of this cell and return its record."""

@@ -2,7 +2,8 @@
 
     python -m arena_eval.run --map office --planner dwa --obstacles 10 --speed 0.2 \
         --episodes 20 --seed 1 [--scenario FILE] [--out DIR] [--resume] \
-        [--waypoint-mode spatial_horizon|subsample] [--cell-index K] [--planner-param KEY=VALUE]
+        [--waypoint-mode spatial_horizon|subsample] [--cell-index K] [--planner-param KEY=VALUE] \
+        [--global-planner-param KEY=VALUE] [--waypoint-param KEY=VALUE]
 
 ``--map`` is a shipped map's name or the path of any map_server YAML (start and goal are
 then drawn from free space). With ``--out DIR`` it writes DIR/episodes.csv,
@@ -10,7 +11,10 @@ DIR/summary.csv and DIR/trajectories/ (arena_eval.results); ``--resume`` skips t
 episodes already there. ``--cell-index`` selects the seeds of that cell of a suite grid
 (arena_eval.seeds), so one suite cell can be rerun alone. ``--planner-param`` overrides a key of
 the planner's parameter file (``--planner drl --planner-param model_path=runs/NAME/model.pt``
-evaluates a model of your own). Exit codes: 0 done, 2 bad input
+evaluates a model of your own); ``--global-planner-param`` and ``--waypoint-param`` do the same for
+params/global_planner.yaml and params/waypoint.yaml (``--global-planner-param obstacle_layer=false``,
+``--waypoint-param d_ahead=2.0``), so a what-if needs no edited parameter file; write such runs to
+their own ``--out``. Exit codes: 0 done, 2 bad input
 (one line on stderr), 130 interrupted (finished episodes stay written).
 """
 from __future__ import annotations
@@ -40,6 +44,10 @@ def build_parser() -> cli.Parser:
     p.add_argument("--waypoint-mode", choices=WAYPOINT_MODES, help="intermediate planner mode (default: params/waypoint.yaml)")
     p.add_argument("--planner-param", action="append", default=[], metavar="KEY=VALUE",
                    help="override one key of params/<planner>.yaml (repeatable), e.g. model_path=runs/NAME/model.pt")
+    p.add_argument("--global-planner-param", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one key of params/global_planner.yaml (repeatable), e.g. obstacle_layer=false")
+    p.add_argument("--waypoint-param", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one key of params/waypoint.yaml (repeatable), e.g. d_ahead=2.0")
     p.add_argument("--out", type=Path, help="results directory (episodes.csv, summary.csv, trajectories/)")
     p.add_argument("--resume", action="store_true", help="continue the run in --out, skipping finished episodes")
     return p
@@ -66,7 +74,11 @@ def main(argv: list[str] | None = None) -> int:
                      speed=(args.speed if args.speed is not None else 0.0, 0.0))
         spec = CellSpec(planner=args.planner, map=args.map, obstacles=args.obstacles, speed=args.speed,
                         seed=args.seed, cell_index=args.cell_index, scenario=args.scenario,
-                        waypoint_mode=args.waypoint_mode, planner_params=parse_param_overrides(args.planner_param))
+                        waypoint_mode=args.waypoint_mode, planner_params=parse_param_overrides(args.planner_param),
+                        global_planner_params=parse_param_overrides(
+                            args.global_planner_param, "--global-planner-param", "params/global_planner.yaml"),
+                        waypoint_params=parse_param_overrides(args.waypoint_param, "--waypoint-param",
+                                                              "params/waypoint.yaml"))
         runner = CellRunner(spec)
         key = runner.key
         if args.out is not None:

@@ -109,7 +109,8 @@ def load_planner_params(name: str, path: str | Path | None = None, overrides: di
     return from_mapping(cls.Params, mapping, str(path))
 
 
-def parse_param_overrides(items: list[str], option: str = "--planner-param") -> tuple[tuple[str, object], ...]:
+def parse_param_overrides(items: list[str], option: str = "--planner-param",
+                          where: str = "params/<planner>.yaml") -> tuple[tuple[str, object], ...]:
     """``KEY=VALUE`` strings (a command line's) -> ((key, value), ...), values read as YAML scalars.
 
     ConfigError for an item without ``=`` or key, or a value that is not YAML; whether the key
@@ -123,7 +124,7 @@ def parse_param_overrides(items: list[str], option: str = "--planner-param") -> 
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
-            raise ConfigError(f"{option} {item!r}: expected KEY=VALUE (a key of params/<planner>.yaml)")
+            raise ConfigError(f"{option} {item!r}: expected KEY=VALUE (a key of {where})")
         try:
             out.append((key.strip(), parse_scalar(value)))
         except yaml.YAMLError:

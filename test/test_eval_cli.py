@@ -33,6 +33,13 @@ BASE = ["--episodes", "1", "--obstacles", "1", "--speed", "0.1"]
     (["--map", "empty", "--planner", "drl", "--planner-param", "model_path=/nonexistent/model.pt"] + BASE,
      "/nonexistent/model.pt: DRL model file not found"),
     (["--map", "empty", "--planner", "drl", "--planner-param", "num_threads=[1"] + BASE, "not a YAML scalar"),
+    (["--map", "empty", "--planner", "dwa", "--global-planner-param", "obstacle_layer"] + BASE,
+     "expected KEY=VALUE (a key of params/global_planner.yaml)"),
+    (["--map", "empty", "--planner", "dwa", "--global-planner-param", "warp=1"] + BASE, "unknown key 'warp'"),
+    (["--map", "empty", "--planner", "dwa", "--global-planner-param", "obstacle_layer=maybe"] + BASE, "type bool"),
+    (["--map", "empty", "--planner", "dwa", "--waypoint-param", "d_ahead=-3"] + BASE, "'d_ahead' = -3 out of range"),
+    (["--map", "empty", "--planner", "dwa", "--waypoint-param", "mode=subsample", "--waypoint-mode", "spatial_horizon"]
+     + BASE, "waypoint mode given twice"),
     (["--map", "empty", "--planner", "dwa", "--resume"], "--resume needs --out"),
     (["--planner", "dwa"], "--map"),
 ])
@@ -164,3 +171,15 @@ def test_planner_param_reaches_the_planner():
     assert CellRunner(spec).local_planner.params.num_threads == 2
     from arena_planners.base import load_planner_params
     assert load_planner_params("mpc", overrides=dict(parse_param_overrides(["tol=1e-4"]))).tol == 1e-4
+
+
+def test_global_planner_and_waypoint_overrides_reach_the_cores():
+    from arena_eval.cell import CellRunner, CellSpec
+    spec = CellSpec(planner="dwa", map="empty", obstacles=1, speed=0.1, seed=1,
+                    global_planner_params=(("obstacle_layer", False), ("inflation_margin", 0.2)),
+                    waypoint_params=(("d_ahead", 2.0), ("mode", "subsample")))
+    runner = CellRunner(spec)
+    assert runner.global_planner.params.obstacle_layer is False and runner.global_planner.params.inflation_margin == 0.2
+    assert runner.waypoint.params.d_ahead == 2.0 and runner.waypoint.params.mode == "subsample"
+    plain = CellRunner(CellSpec(planner="dwa", map="empty", obstacles=1, speed=0.1, seed=1))
+    assert plain.global_planner.params.obstacle_layer is True and plain.waypoint.params.d_ahead == 1.55
