@@ -16,7 +16,8 @@ Importing this module registers ``Arena-v0`` (``gymnasium.make("Arena-v0")`` for
   ``worlds.corridor_probability`` a corridor with rooms; never the evaluation maps), a random
   start and goal in its free space (in a corridor world: rooms on opposite sides at the two ends),
   dynamic obstacles with random motion, ``lane_fraction`` of them on back-and-forth lanes (along
-  the corridor in a corridor world); count, speed and boxes from the curriculum stage.
+  the corridor in a corridor world); count, speed and boxes from the curriculum stage (drawn by
+  arena_sim.training_episodes).
   ``terminated`` on goal and (training) collision, ``truncated`` at the time limit.
 - Subgoal: from the intermediate planner with A* global plans (as at deployment; batched in
   arena_planners.drl.subgoals), or the goal itself (``subgoal: goal``).
