@@ -185,6 +185,19 @@ def test_init_from_a_missing_or_mismatched_model_is_a_clear_error(tmp_path):
     wider = {"train": {"init_from": str(base / "model.pt"), "network_fc_size": 32}}
     with pytest.raises(ConfigError, match="init_from.*differs"):
         train(load_config(cfg_path, wider), tmp_path / "b", progress=False)
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()  # nothing written for a bad model
+
+
+def test_init_from_takes_the_models_log_std_whatever_the_starting_value(tmp_path):
+    cfg_path = _write(tmp_path, TINY)
+    base = tmp_path / "base"
+    train(load_config(cfg_path, {"ppo": {"total_steps": 64}}), base, progress=False)
+    src, _ = load_model(base / "model.pt")
+    other = {"train": {"init_from": str(base / "model.pt"), "network_log_std_init": -2.0}, "ppo": {"total_steps": 64,
+             "learning_rate": 1e-9}}
+    train(load_config(cfg_path, other), tmp_path / "tuned", progress=False)
+    tuned, _ = load_model(tmp_path / "tuned" / "model.pt")
+    torch.testing.assert_close(tuned.actor_log_std, src.actor_log_std, atol=1e-6, rtol=0)  # not -2
 
 
 def test_resume_of_a_run_whose_config_lacks_a_newer_key_logs_no_change(tmp_path):

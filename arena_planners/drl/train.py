@@ -22,7 +22,7 @@ import signal
 import sys
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -199,13 +199,22 @@ def plot_learning_curve(csv_path: Path, png_path: Path) -> None:
 
 
 # -- the run ---------------------------------------------------------------------------------------
-def init_weights(net: ActorCritic, path: str, log) -> None:
-    """Start ``net`` from the weights of a model file (fine-tuning a trained policy on new worlds)."""
+def network_config(cfg: TrainConfig) -> NetworkConfig:
+    return NetworkConfig(scan_size=cfg.env.scan_size, range_max=RobotParams.load().lidar_range_max,
+                         fc_size=cfg.train.network_fc_size, memory_size=cfg.train.network_memory_size,
+                         log_std_init=cfg.train.network_log_std_init)
+
+
+def load_init_model(cfg: TrainConfig) -> tuple[ActorCritic, dict]:
+    """The model ``train.init_from`` names, checked against this run's network (fine-tuning a
+    trained policy on new worlds). Its log std is one of its weights, so only the starting
+    value ``network_log_std_init`` may differ."""
+    path = cfg.train.init_from
     src, meta = load_model(Path(path).expanduser())
-    if src.config != net.config:
-        raise ConfigError(f"train.init_from {path}: its network {src.config} differs from this run's {net.config}")
-    net.load_state_dict(src.state_dict())
-    log(f"starting from the weights of {path} ({meta.get('env_steps', '?')} env steps of training)")
+    want = network_config(cfg)
+    if replace(src.config, log_std_init=want.log_std_init) != want:
+        raise ConfigError(f"train.init_from {path}: its network {src.config} differs from this run's {want}")
+    return src, meta
 
 
 def episode_seed(seed: int, update: int) -> np.random.SeedSequence:
@@ -240,15 +249,17 @@ def hold_run_lock(out: Path):
 def train(cfg: TrainConfig, out: Path, resume: bool = False, progress: bool = True, log=print) -> dict:
     """Run (or resume) a training run into ``out``. Returns the last CSV row as a dict."""
     out = Path(out)
+    # A bad init_from model is reported before anything is written (no empty run folder is left).
+    init = load_init_model(cfg) if cfg.train.init_from and not resume else None
     lock = hold_run_lock(out) if (resume or not (out / "progress.csv").exists()) else None
     try:
-        return _train(cfg, out, resume, progress, log)
+        return _train(cfg, out, resume, progress, log, init)
     finally:
         if lock is not None:
             lock.close()
 
 
-def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log) -> dict:
+def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, init=None) -> dict:
     from arena_sim.env import REASONS, ArenaVectorEnv
 
     torch.set_num_threads(cfg.train.torch_threads)
@@ -259,14 +270,12 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log) -> di
     if resume and not ckpt_path.is_file():
         raise ConfigError(f"{ckpt_path}: no checkpoint to resume from")
     out.mkdir(parents=True, exist_ok=True)
-    robot = RobotParams.load()
-    net_cfg = NetworkConfig(scan_size=cfg.env.scan_size, range_max=robot.lidar_range_max,
-                            fc_size=cfg.train.network_fc_size, memory_size=cfg.train.network_memory_size,
-                            log_std_init=cfg.train.network_log_std_init)
     torch.manual_seed(cfg.train.seed)
-    net = ActorCritic(net_cfg)
-    if cfg.train.init_from and not resume:
-        init_weights(net, cfg.train.init_from, log)
+    net = ActorCritic(network_config(cfg))
+    if init is not None:
+        src, meta = init
+        net.load_state_dict(src.state_dict())
+        log(f"starting from the weights of {cfg.train.init_from} ({meta.get('env_steps', '?')} env steps of training)")
     ppo = PPO(cfg.ppo, net, seed=cfg.train.seed)
     log_file = open(out / "curriculum.log", "a", encoding="utf-8")
     say = [log]  # the progress bar's write once it exists, so messages do not break the bar
@@ -316,7 +325,7 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log) -> di
         with open(csv_path, "w", newline="") as f:
             csv.DictWriter(f, fieldnames=CSV_FIELDS).writeheader()
 
-    envs = ArenaVectorEnv(cfg.ppo.num_worlds, cfg.env, cfg.worlds, cfg.reward, robot=robot)
+    envs = ArenaVectorEnv(cfg.ppo.num_worlds, cfg.env, cfg.worlds, cfg.reward, robot=RobotParams.load())
     stats = EpisodeStats(cfg.ppo.num_worlds, curriculum, REASONS)
     total = cfg.ppo.total_steps
     bar = None
