@@ -136,9 +136,7 @@ class EpisodeDrawer:
         """Start in a room near one end of the corridor and goal in a room on the other side near
         the other end (as in the office map), so the way runs along the corridor (or (None, None)
         when such a room is not reachable)."""
-        h, w = world.shape
-        iy, ix = np.divmod(free, w)
-        xy = world.cell_to_world(np.stack([ix, iy], axis=1))
+        xy = world.flat_cells_to_world(free)
         along, across = (xy[:, 1], xy[:, 0]) if corridor.vertical else (xy[:, 0], xy[:, 1])
         size, off = self.world_params.size, corridor.width / 2 + self.world_params.wall_thickness + 0.3
         side = 1.0 if rng.random() < 0.5 else -1.0  # the start's side of the corridor
@@ -154,11 +152,8 @@ class EpisodeDrawer:
 
     def start_goal(self, world, free: np.ndarray, rng: np.random.Generator):
         """A start (x, y, theta) and goal (x, y) in the free space, distance within the range, or (None, None)."""
-        h, w = world.shape
         lo, hi = self.env.goal_distance_min, self.env.goal_distance_max
-        cand = free[rng.integers(0, free.size, size=64)]
-        iy, ix = np.divmod(cand, w)
-        xy = world.cell_to_world(np.stack([ix, iy], axis=1))
+        xy = world.flat_cells_to_world(free[rng.integers(0, free.size, size=64)])
         d = np.linalg.norm(xy[1:] - xy[0], axis=1)
         ok = np.flatnonzero((d >= lo) & (d <= hi))
         if ok.size == 0:

@@ -114,8 +114,11 @@ class World:
         mask; the same draws as ``sample_free`` on that mask), as (n, 2) metres."""
         if cells.size == 0:
             raise MapError(f"{self.source or self.name}: no free space to sample from")
-        idx = cells[rng.integers(0, cells.size, size=n)]
-        iy, ix = np.divmod(idx, self.occupied.shape[1])
+        return self.flat_cells_to_world(cells[rng.integers(0, cells.size, size=n)])
+
+    def flat_cells_to_world(self, cells: np.ndarray) -> np.ndarray:
+        """(n,) flat cell indices (row-major, ``np.flatnonzero`` of a grid mask) -> (n, 2) centres in metres."""
+        iy, ix = np.divmod(np.asarray(cells), self.occupied.shape[1])
         return self.cell_to_world(np.stack([ix, iy], axis=1))
 
     # --- map_server I/O -------------------------------------------------------------
