@@ -101,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     cli.stop_on_sigterm()
 
     def run_key(model: str, seed: int) -> tuple:
-        return (model, args.map, args.obstacles, args.speed, seed, args.cell_index, args.episodes)
+        return _key({"model": model, "map": args.map, "obstacles": args.obstacles, "speed": args.speed, "seed": seed,
+                     "cell_index": args.cell_index, "episodes": args.episodes})
     try:
         from arena_planners.drl.network import load_model
         for m in args.models:
