@@ -199,19 +199,19 @@ def plot_learning_curve(csv_path: Path, png_path: Path) -> None:
 
 
 # -- the run ---------------------------------------------------------------------------------------
-def network_config(cfg: TrainConfig) -> NetworkConfig:
-    return NetworkConfig(scan_size=cfg.env.scan_size, range_max=RobotParams.load().lidar_range_max,
+def network_config(cfg: TrainConfig, robot: RobotParams) -> NetworkConfig:
+    return NetworkConfig(scan_size=cfg.env.scan_size, range_max=robot.lidar_range_max,
                          fc_size=cfg.train.network_fc_size, memory_size=cfg.train.network_memory_size,
                          log_std_init=cfg.train.network_log_std_init)
 
 
-def load_init_model(cfg: TrainConfig) -> tuple[ActorCritic, dict]:
+def load_init_model(cfg: TrainConfig, robot: RobotParams) -> tuple[ActorCritic, dict]:
     """The model ``train.init_from`` names, checked against this run's network (fine-tuning a
     trained policy on new worlds). Its log std is one of its weights, so only the starting
     value ``network_log_std_init`` may differ."""
     path = cfg.train.init_from
     src, meta = load_model(Path(path).expanduser())
-    want = network_config(cfg)
+    want = network_config(cfg, robot)
     if replace(src.config, log_std_init=want.log_std_init) != want:
         raise ConfigError(f"train.init_from {path}: its network {src.config} differs from this run's {want}")
     return src, meta
@@ -250,16 +250,17 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress: bool = Tr
     """Run (or resume) a training run into ``out``. Returns the last CSV row as a dict."""
     out = Path(out)
     # A bad init_from model is reported before anything is written (no empty run folder is left).
-    init = load_init_model(cfg) if cfg.train.init_from and not resume else None
+    robot = RobotParams.load()
+    init = load_init_model(cfg, robot) if cfg.train.init_from and not resume else None
     lock = hold_run_lock(out) if (resume or not (out / "progress.csv").exists()) else None
     try:
-        return _train(cfg, out, resume, progress, log, init)
+        return _train(cfg, out, resume, progress, log, robot, init)
     finally:
         if lock is not None:
             lock.close()
 
 
-def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, init=None) -> dict:
+def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, robot: RobotParams, init=None) -> dict:
     from arena_sim.env import REASONS, ArenaVectorEnv
 
     torch.set_num_threads(cfg.train.torch_threads)
@@ -271,7 +272,7 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, init=
         raise ConfigError(f"{ckpt_path}: no checkpoint to resume from")
     out.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(cfg.train.seed)
-    net = ActorCritic(network_config(cfg))
+    net = ActorCritic(network_config(cfg, robot))
     if init is not None:
         src, meta = init
         net.load_state_dict(src.state_dict())
@@ -325,7 +326,7 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, init=
         with open(csv_path, "w", newline="") as f:
             csv.DictWriter(f, fieldnames=CSV_FIELDS).writeheader()
 
-    envs = ArenaVectorEnv(cfg.ppo.num_worlds, cfg.env, cfg.worlds, cfg.reward, robot=RobotParams.load())
+    envs = ArenaVectorEnv(cfg.ppo.num_worlds, cfg.env, cfg.worlds, cfg.reward, robot=robot)
     stats = EpisodeStats(cfg.ppo.num_worlds, curriculum, REASONS)
     total = cfg.ppo.total_steps
     bar = None
