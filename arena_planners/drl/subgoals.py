@@ -141,9 +141,9 @@ def _observe_kernel(p, stamp, mask, stuck_distance, anchor, anchor_stamp, has_an
 
 @njit(cache=True)
 def _reasons(npts, stamp, mask, anchor_stamp, dist_path, found, retry_after, t_lim_ns, off_course, reason):
-    """Replan reason of every world (the last matching rule wins, as WaypointGenerator.needs_plan);
-    NONE outside ``mask`` and while a failed plan's retry time has not come. Clears a retry time
-    that has come."""
+    """Replan reason of every world, by priority INITIAL, NO_INTERSECTION, OFF_COURSE, STUCK (as
+    WaypointGenerator.needs_plan); NONE outside ``mask`` and while a failed plan's retry time has
+    not come. Clears a retry time that has come."""
     for i in range(npts.shape[0]):
         r = NONE
         if npts[i] == 0:
