@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 import yaml
 from PIL import Image, UnidentifiedImageError
-from scipy import ndimage
 
 from arena_sim.distance_field import wall_clearance
 from arena_sim.errors import MapError
@@ -81,20 +80,6 @@ class World:
     def inflated(self, radius: float) -> np.ndarray:
         """(H, W) bool: cells whose centre is closer than ``radius`` to an obstacle."""
         return self.distance < radius
-
-    def free_components(self, radius: float) -> tuple[np.ndarray, int]:
-        """Label 8-connected components of the free space inflated by ``radius``."""
-        labels, n = ndimage.label(~self.inflated(radius), structure=np.ones((3, 3), dtype=int))
-        return labels, n
-
-    def largest_free_component(self, radius: float) -> np.ndarray:
-        """(H, W) bool mask of the largest connected component of inflated free space."""
-        labels, n = self.free_components(radius)
-        if n == 0:
-            return np.zeros(self.occupied.shape, dtype=bool)
-        sizes = np.bincount(labels.ravel())
-        sizes[0] = 0
-        return labels == int(np.argmax(sizes))
 
     def nearest_free(self, xy: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """Centre of the cell of ``mask`` nearest to point ``xy`` (snap a start into free space)."""
