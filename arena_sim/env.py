@@ -44,7 +44,7 @@ from arena_planners.drl.worlds import Corridor, WorldParams
 from arena_sim.errors import PlanningError
 from arena_sim.params import param
 from arena_sim.scenario import Scenario
-from arena_sim.simulation import GOAL, REASONS as SIM_REASONS, BatchedSimulation, SimParams, as_seed_sequence
+from arena_sim.simulation import GOAL, REASONS as SIM_REASONS, TIMEOUT, BatchedSimulation, SimParams, as_seed_sequence
 from arena_sim.training_episodes import EpisodeDrawer
 from arena_sim.types import RobotParams
 from arena_waypoint.waypoint import WaypointParams
@@ -189,7 +189,7 @@ class ArenaWorlds:
         obs = self.observations()
         min_range = np.minimum(r.scan.min(axis=1), self.range_max)
         terms = reward_terms(self.reward_params, prev_pos, r.pose[:, :2], prev_sub, min_range,
-                             r.reason == GOAL, r.collided > 0)
+                             r.reason == GOAL, r.collided > 0, r.reason == TIMEOUT)
         return obs, total(terms), r.terminated, r.truncated, terms, r.reason
 
 

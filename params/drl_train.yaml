@@ -55,6 +55,7 @@ reward:
     move: -0.01
     still_distance: 0.001
     time: 0.0                    # reward every step (not in the paper); < 0 makes waiting cost
+    timeout: 0.0                 # reward when the time limit ends an episode (not in the paper); < 0: waiting out the clock costs
 curriculum:
   ros__parameters:
     stage_obstacles: [0, 2, 4, 6, 8, 10, 12]

@@ -48,13 +48,13 @@ def test_single_env_seed_reproduces_and_steps_report_every_reward_term():
 
 def test_vector_env_observation_reward_and_autoreset():
     n = 6
-    env = ArenaVectorEnv(n, stage=SMALL, env=EnvParams(timeout_s=3.0))
+    env = ArenaVectorEnv(n, stage=SMALL, env=EnvParams(timeout_s=3.0), reward=RewardParams(timeout=-5.0))
     obs, _ = env.reset(seed=3)
     assert obs.shape == (n, 346) and obs.dtype == np.float32
     assert env.observation_space.contains(obs)
     core = env.core
     np.testing.assert_array_equal(obs, observation_vector(core.sim.scan, core.sim.pose, core.subgoal, 344, 3.5))
-    seen_done = False
+    seen_done = seen_timeout = False
     for _ in range(40):
         prev_pos, prev_sub = core.sim.pose[:, :2].copy(), core.subgoal.copy()
         obs, rew, term, trunc, info = env.step(np.tile([0.0, 0.1], (n, 1)))
@@ -70,9 +70,12 @@ def test_vector_env_observation_reward_and_autoreset():
             done = term | trunc
             assert info["_final_obs"].tolist() == done.tolist()
             assert set(info["reason"][done]) <= {1, 2, 3}
+            # The timeout term is on (reward.timeout) only where the time limit ended the episode.
+            np.testing.assert_array_equal(terms["timeout"] != 0, info["reason"] == 2)
+            seen_timeout = seen_timeout or bool((info["reason"] == 2).any())
             # The returned observation is the new episode's first one.
             assert core.sim.steps[done].max() == 0
-    assert seen_done  # 3 s timeout = 30 steps
+    assert seen_done and seen_timeout  # 3 s timeout = 30 steps
 
 
 def test_vector_env_is_reproducible_from_its_seed():

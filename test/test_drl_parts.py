@@ -79,6 +79,18 @@ def test_each_reward_term_on_hand_made_transitions():
     timed = reward_terms(RewardParams(time=-0.005), prev, pos, sub, min_range, reached, collided)
     np.testing.assert_allclose(timed["time"], [-0.005] * 5)
     np.testing.assert_allclose(total(timed), total(terms) - 0.005)
+    np.testing.assert_allclose(terms["timeout"], [0, 0, 0, 0, 0])  # no time limit reached
+
+
+def test_timeout_term_applies_only_on_the_step_that_reaches_the_time_limit():
+    prev, pos, sub = np.zeros((3, 2)), np.array([[0.03, 0.0]] * 3), np.array([[1.0, 0.0]] * 3)
+    args = (prev, pos, sub, np.full(3, 2.0), np.zeros(3, bool), np.zeros(3, bool))
+    timed_out = np.array([False, True, False])
+    off = reward_terms(RewardParams(), *args, timed_out)
+    np.testing.assert_allclose(off["timeout"], [0, 0, 0])  # not in the paper: off by default
+    on = reward_terms(RewardParams(timeout=-10.0), *args, timed_out)
+    np.testing.assert_allclose(on["timeout"], [0, -10.0, 0])
+    np.testing.assert_allclose(total(on), total(off) + np.array([0, -10.0, 0]))
 
 
 def test_progress_is_measured_against_the_previous_subgoal():
@@ -95,6 +107,10 @@ def test_reward_params_validate():
         from_mapping(RewardParams, {"collision": 5.0}, "drl_train.yaml")
     with pytest.raises(ConfigError, match="time"):
         from_mapping(RewardParams, {"time": 0.1}, "drl_train.yaml")
+    with pytest.raises(ConfigError, match="timeout"):
+        from_mapping(RewardParams, {"timeout": 1.0}, "drl_train.yaml")
+    with pytest.raises(ConfigError, match="timeout"):
+        from_mapping(RewardParams, {"timeout": "high"}, "drl_train.yaml")
 
 
 # -- curriculum ----------------------------------------------------------------------------------

@@ -10,7 +10,11 @@ R = r_s + r_c + r_d + r_p + r_m with
 - move     r_m = -0.01 when the robot did not move (displacement under ``still_distance``),
 - time     r_t = ``time`` every step (not in the paper, so 0 by default: a cost of waiting, for an
   agent that learns to circle in a doorway until the traffic clears, which in a busy corridor it
-  never does).
+  never does),
+- timeout  r_o = ``timeout`` on the step that reaches the time limit (not in the paper, so 0 by
+  default). A time limit truncates the episode and the update bootstraps from the last state, so
+  without this term waiting out the clock costs nothing, while a collision costs 10: a policy
+  that grows timid loses nothing by it.
 Every value is a parameter (params/drl_train.yaml, section ``reward``); each term's value goes
 into the step's info so it can be logged and tested.
 """
@@ -22,7 +26,7 @@ import numpy as np
 
 from arena_sim.params import param
 
-TERMS = ("success", "collision", "danger", "progress", "move", "time")
+TERMS = ("success", "collision", "danger", "progress", "move", "time", "timeout")
 
 
 @dataclass(frozen=True)
@@ -36,13 +40,16 @@ class RewardParams:
     move: float = param(-0.01, -100.0, 0.0, help="reward per step in which the robot did not move")
     still_distance: float = param(1e-3, 0.0, 1.0, help="displacement per step under which the robot counts as not moving [m]")
     time: float = param(0.0, -100.0, 0.0, help="reward every step (not in the paper: 0); a cost of taking long")
+    timeout: float = param(0.0, -1000.0, 0.0, help="reward on the step that reaches the time limit (not in the paper: 0)")
 
 
 def reward_terms(p: RewardParams, prev_position: np.ndarray, position: np.ndarray, prev_subgoal: np.ndarray,
-                 min_range: np.ndarray, reached: np.ndarray, collided: np.ndarray) -> dict[str, np.ndarray]:
+                 min_range: np.ndarray, reached: np.ndarray, collided: np.ndarray,
+                 timed_out: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Each term for N transitions (all arrays have leading dimension N; positions in m, map frame).
 
-    ``min_range``: closest scan reading after the step (m); ``reached``/``collided``: bool.
+    ``min_range``: closest scan reading after the step (m); ``reached``/``collided``/``timed_out``
+    (the step reached the time limit; None: never): bool.
     Returns {term: (N,) float64}; the reward is their sum (``total``).
     """
     prev_position = np.asarray(prev_position, dtype=np.float64)
@@ -57,6 +64,7 @@ def reward_terms(p: RewardParams, prev_position: np.ndarray, position: np.ndarra
         "progress": np.where(d >= 0.0, p.progress_gain * d, p.regress_gain * d),
         "move": np.where(moved < p.still_distance, p.move, 0.0),
         "time": np.full(moved.shape, p.time),
+        "timeout": np.zeros(moved.shape) if timed_out is None else np.where(timed_out, p.timeout, 0.0),
     }
 
 
