@@ -9,7 +9,7 @@ train:
     network_fc_size: 128        # two fully connected layers
     network_memory_size: 64     # GRU hidden size
     network_log_std_init: -0.5
-    snapshot_every: 0           # PPO updates between kept copies of the policy (runs/NAME/snapshots/); 0: none
+    snapshot_every: 0           # PPO updates between kept copies of the policy (runs/NAME/snapshots/; the last update too); 0: none
     init_from: ""               # a model file to start from (fine-tuning); empty: random weights
 ppo:
   ros__parameters:

@@ -174,6 +174,13 @@ def test_init_from_starts_a_new_run_from_a_model_and_snapshots_are_kept(tmp_path
           progress=False)
     sc = torch.load(moved / "model.pt", weights_only=True)["state_dict"]
     assert not all(torch.equal(sa[k], sc[k]) for k in sa)
+    # The run's last update is kept as a snapshot even off the snapshot period.
+    ends = tmp_path / "ends"
+    train(load_config(cfg_path, {"train": {"snapshot_every": 2}, "ppo": {"total_steps": 3 * 64}}), ends, progress=False)
+    assert sorted(p.name for p in (ends / "snapshots").iterdir()) == ["model_000002.pt", "model_000003.pt"]
+    se = torch.load(ends / "snapshots" / "model_000003.pt", weights_only=True)["state_dict"]
+    sm = torch.load(ends / "model.pt", weights_only=True)["state_dict"]
+    assert all(torch.equal(se[k], sm[k]) for k in se)
 
 
 def test_init_from_a_missing_or_mismatched_model_is_a_clear_error(tmp_path):

@@ -52,7 +52,7 @@ class TrainParams:
     network_memory_size: int = param(64, 4, 4096, help="GRU hidden size")
     network_log_std_init: float = param(-0.5, -10.0, 2.0, help="initial log std of the normalised action")
     snapshot_every: int = param(0, 0, 10**6, help="PPO updates between kept copies of the policy "
-                                "(snapshots/model_UPDATE.pt, to pick the best one afterwards); 0: none")
+                                "(snapshots/model_UPDATE.pt, and the run's last update; to pick the best one afterwards); 0: none")
     init_from: str = param("", help="model file (model.pt or a checkpoint) whose weights start a new run "
                            "(fine-tuning); the network sizes must match; empty: random weights")
 
@@ -374,7 +374,8 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, robot
             done = ppo.global_step >= total
             meta = {"env_steps": ppo.global_step, "updates": ppo.updates, "stage": curriculum.index,
                     "scan_size": cfg.env.scan_size, "seed": cfg.train.seed}
-            if cfg.train.snapshot_every and ppo.updates % cfg.train.snapshot_every == 0:
+            # The end of the run is kept too: a later --resume --total-steps overwrites model.pt.
+            if cfg.train.snapshot_every and (ppo.updates % cfg.train.snapshot_every == 0 or done):
                 save_model(out / "snapshots" / f"model_{ppo.updates:06d}.pt", net, meta)
             if ppo.updates % cfg.train.checkpoint_every == 0 or done:
                 save_model(out / "model.pt", net, meta)
