@@ -115,7 +115,6 @@ class ArenaWorlds:
         self.world_age = np.zeros(self.n, dtype=np.int64)
         self.episode_stage = np.zeros(self.n, dtype=np.int64)
         self._worlds = [None] * self.n
-        self._free: list[np.ndarray | None] = [None] * self.n
         self._corridors: list[Corridor | None] = [None] * self.n
         self.drawer = EpisodeDrawer(self.env, self.world_params, self.robot.radius)
         self.subgoal = np.zeros((self.n, 2))
@@ -140,9 +139,9 @@ class ArenaWorlds:
         """Start the next episode of world i (a new random world every ``world_episodes`` episodes)."""
         ss = np.random.SeedSequence(self.root.entropy, spawn_key=tuple(self.root.spawn_key) + (i, int(self.episode[i])))
         due = self._worlds[i] is None or self.world_age[i] >= self.env.world_episodes
-        draw = self.drawer.draw(ss, self.stage, None if due else (self._worlds[i], self._free[i], self._corridors[i]))
+        draw = self.drawer.draw(ss, self.stage, None if due else (self._worlds[i], self._corridors[i]))
         if draw.fresh:
-            self._worlds[i], self._free[i], self._corridors[i] = draw.world, draw.free, draw.corridor
+            self._worlds[i], self._corridors[i] = draw.world, draw.corridor
             self.world_age[i] = 0
         scenario = Scenario(name=f"training_stage_{self.stage.index}", start=tuple(draw.start), goal=tuple(draw.goal),
                             obstacles=draw.groups, source="<training>")

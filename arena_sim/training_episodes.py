@@ -24,7 +24,6 @@ class EpisodeDraw:
     """One drawn episode. ``fresh``: the world was drawn for it (else the given one is reused)."""
 
     world: World
-    free: np.ndarray  # flat cell indices of the robot's largest free component
     corridor: Corridor | None
     start: np.ndarray  # (x, y, theta)
     goal: np.ndarray  # (x, y)
@@ -39,8 +38,8 @@ class EpisodeDrawer:
         self.env, self.world_params, self.robot_radius = env, world_params, float(robot_radius)
 
     def draw(self, ss: np.random.SeedSequence, stage: Stage, reuse=None) -> EpisodeDraw:
-        """The episode of seed ``ss`` at ``stage``; ``reuse`` = (world, free, corridor) plays it on
-        that world (a new one is drawn if it has no start-goal pair at the set distance)."""
+        """The episode of seed ``ss`` at ``stage``; ``reuse`` = (world, corridor) plays it on that
+        world (a new one is drawn if it has no start-goal pair at the set distance)."""
         rng = np.random.default_rng(np.random.SeedSequence(ss.entropy, spawn_key=ss.spawn_key + (0,)))
         current, fresh = reuse, False
         for _attempt in range(20):
@@ -51,11 +50,11 @@ class EpisodeDrawer:
                     world, corridor = corridor_world(self.world_params, rng, boxes=stage.boxes)
                 else:
                     world = random_world(self.world_params, rng, boxes=stage.boxes, walls_max=stage.walls)
-                free = largest_component_cells(world, self.robot_radius)
-                if free.size < 2:
+                if largest_component_cells(world, self.robot_radius).size < 2:
                     continue
-                current, fresh = (world, free, corridor), True
-            world, free, corridor = current
+                current, fresh = (world, corridor), True
+            world, corridor = current
+            free = largest_component_cells(world, self.robot_radius)  # cached per world
             if corridor is None:
                 start, goal = self.start_goal(world, free, rng)
             else:
@@ -77,7 +76,7 @@ class EpisodeDrawer:
             wander = stage.obstacles - sum(g.count for g in lanes)
             groups = tuple(lanes) + ((ObstacleGroup(count=wander, radius=tuple(self.env.obstacle_radius),
                                                     speed=stage.speed),) if wander else ())
-        return EpisodeDraw(world, free, corridor, start, goal, groups, fresh)
+        return EpisodeDraw(world, corridor, start, goal, groups, fresh)
 
     def lanes(self, world, start, goal, n: int, speed: float, rng: np.random.Generator) -> list[ObstacleGroup]:
         """Up to ``n`` one-obstacle groups going back and forth (yoyo) on straight lanes.
