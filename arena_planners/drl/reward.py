@@ -1,6 +1,6 @@
 """The paper's reward (Kaestner et al., Sec. "Reward System"), one term per key, batched.
 
-R = r_s + r_c + r_d + r_p + r_m with
+R = r_s + r_c + r_d + r_p + r_m (+ r_t + r_o, not in the paper, 0 by default) with
 - success  r_s = +15 when the robot is within the goal radius,
 - collision r_c = -10 when it touches a wall or an obstacle (the episode ends in training),
 - danger   r_d = -0.15 while the closest scan reading is under ``safe_distance``,
