@@ -45,12 +45,19 @@ def _rows(out: Path):
 
 
 def test_short_seeded_run_learns_the_easiest_stage(tmp_path):
-    cfg = load_config(_write(tmp_path, EASY))
-    last = train(cfg, tmp_path / "run", progress=False)
-    assert last["env_steps"] == 25600
-    # Success over the last 50 episodes (the curriculum's rolling window).
-    assert last["rolling_success"] >= 0.6, last
-    out = tmp_path / "run"
+    # A seeded run is exact on one CPU but not across CPU models (float order in BLAS kernels):
+    # seed 1 ended at 0.86 on one Xeon and 0.5 on an EPYC. So the test averages three seeds and
+    # asks for far more than an untrained policy reaches (learning rate 0: 0.1 on the same stage;
+    # trained, seeds 1-3: 0.86, 0.94, 0.78 on that Xeon).
+    finals = []
+    for seed in (1, 2, 3):
+        sections = {**EASY, "train": {**EASY["train"], "seed": seed}}
+        out = tmp_path / f"run{seed}"
+        last = train(load_config(_write(tmp_path, sections, f"cfg{seed}.yaml")), out, progress=False)
+        assert last["env_steps"] == 25600
+        finals.append(last["rolling_success"])  # success over the last 50 episodes (the curriculum's window)
+    assert sum(finals) / len(finals) >= 0.4, finals
+    out = tmp_path / "run1"
     for name in ("config.yaml", "progress.csv", "learning_curve.png", "model.pt", "curriculum.log"):
         assert (out / name).is_file(), name
     net, meta = load_model(out / "model.pt")
