@@ -200,6 +200,12 @@ class DWAPlanner(LocalPlanner):
 
     Params = DWAParams
 
+    @property
+    def keep_out(self) -> float:
+        """Robot radius (params/robot.yaml) + safety_margin: the distance from the robot's centre that
+        the planner keeps from every scan hit [m]."""
+        return self.robot.radius + self.params.safety_margin
+
     def __init__(self, robot, params=None):
         super().__init__(robot, params)
         self._reach = max(robot.v_max * self.params.sim_time, 1e-3)
@@ -215,7 +221,7 @@ class DWAPlanner(LocalPlanner):
         # Clearances are capped where they stop mattering (radius + margin + clearance_max);
         # hits farther than any arc can come within that cap are dropped first.
         pts = scan_points_robot(obs)
-        margin = robot.radius + p.safety_margin
+        margin = self.keep_out
         cap = margin + p.clearance_max
         r2 = np.einsum("ij,ij->i", pts, pts)
         keep = r2 <= (float(np.max(np.abs(v))) * p.sim_time + cap) ** 2

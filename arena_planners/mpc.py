@@ -22,7 +22,9 @@ one stage only and fatrop can exploit the stage structure (../shared/MEASUREMENT
 1 ms against 4.5 ms for IPOPT); ``solver: ipopt`` is the alternative. Each solve is
 warm-started from the previous solution shifted by one step; as that start is close to the
 solution, the barrier starts small (``mu_init`` 0.01 against fatrop's 0.1) and a tolerance of
-1e-3 suffices: median 7 iterations instead of 11 on bench/local_planners.py. A failed solve is answered with
+1e-3 suffices: median 7 iterations instead of 11 on bench/local_planners.py. A solve from
+standing still (no warm start) uses ``cold_mu_init`` (0.1): with the small barrier such a solve
+could need more than ``max_iter`` iterations when the robot starts inside its margin. A failed solve is answered with
 a braking command (``self.failures`` counts them) and the next solve starts from standing still.
 """
 from __future__ import annotations
@@ -48,6 +50,7 @@ class MPCParams:
     max_iter: int = param(100, 5, 3000, help="solver iteration limit")
     tol: float = param(1e-3, 1e-10, 1e-1, help="solver convergence tolerance")
     mu_init: float = param(0.01, 1e-6, 10.0, help="initial barrier parameter (small: the warm start is near the solution)")
+    cold_mu_init: float = param(0.1, 1e-6, 10.0, help="initial barrier parameter of a solve from standing still (no warm start)")
     max_obstacles: int = param(10, 0, 100, help="most obstacle circles kept from the scan (nearest first)")
     obstacle_cell: float = param(0.2, 0.02, 2.0, help="scan hits are clustered into cells of this size [m]")
     obstacle_range: float = param(2.0, 0.1, 30.0, help="scan hits farther from the robot are ignored [m]")
@@ -111,16 +114,25 @@ class MPCPlanner(LocalPlanner):
 
     Params = MPCParams
 
+    @property
+    def keep_out(self) -> float:
+        """Robot radius (params/robot.yaml) + safety_margin: the distance from the robot's centre that
+        the planner keeps from every scan hit [m]."""
+        return self.robot.radius + self.params.safety_margin
+
     def __init__(self, robot, params=None):
         super().__init__(robot, params)
-        self._solve = self._build()
+        self._solve = self._build(self.params.mu_init)
+        # From standing still (after a reset or a failure) the guess is far from the solution:
+        # with the warm start's small barrier, a start 2 cm from a wall took over 100 iterations.
+        self._solve_cold = self._build(self.params.cold_mu_init)
         self.reset()
 
     def reset(self) -> None:
         self._guess = None  # (X (5, N+1), U (3, N)) from the last solve, or None: standing still
         self.last_iterations = 0
 
-    def _build(self) -> ca.Function:
+    def _build(self, mu_init: float) -> ca.Function:
         p, robot, n, dt = self.params, self.robot, self.params.horizon, self.params.dt
         k_obs = p.max_obstacles
         opti = ca.Opti()
@@ -168,11 +180,11 @@ class MPCPlanner(LocalPlanner):
             opti.solver("fatrop", {"structure_detection": "auto", "expand": True, "print_time": False,
                                    "debug": False, "fatrop.print_level": 0, "fatrop.tol": p.tol,
                                    "fatrop.max_iter": p.max_iter,
-                                   "fatrop.mu_init": p.mu_init})
+                                   "fatrop.mu_init": mu_init})
         else:
             opti.solver("ipopt", {"expand": True, "print_time": False, "ipopt.print_level": 0,
                                   "ipopt.sb": "yes", "ipopt.tol": p.tol, "ipopt.max_iter": p.max_iter,
-                                  "ipopt.mu_init": p.mu_init})
+                                  "ipopt.mu_init": mu_init})
         z_all, u_all = ca.horzcat(*zs), ca.horzcat(*us)
         return opti.to_function("mpc", [x0, ref, goal, obst, z_all, u_all], [z_all, u_all])
 
@@ -183,7 +195,7 @@ class MPCPlanner(LocalPlanner):
         pts = obs.scan_points()
         pts = pts[np.hypot(pts[:, 0] - obs.pose[0], pts[:, 1] - obs.pose[1]) <= p.obstacle_range]
         c = cluster_obstacles(pts, obs.pose[:2], p.obstacle_cell, p.max_obstacles)
-        c[:, 2] += self.robot.radius + p.safety_margin
+        c[:, 2] += self.keep_out
         return c
 
     def compute(self, obs: Observation) -> tuple[float, float]:
@@ -199,10 +211,11 @@ class MPCPlanner(LocalPlanner):
         obst[0:3, : len(circles)] = circles.T
         obst[3, : len(circles)] = 1.0
 
+        solve = self._solve if self._guess is not None else self._solve_cold
         z_guess, u_guess = self._initial_guess(x0)
         try:
-            z_sol, u_sol = self._solve(x0, ref.T, obs.subgoal, obst, z_guess, u_guess)
-            stats = self._solve.stats()
+            z_sol, u_sol = solve(x0, ref.T, obs.subgoal, obst, z_guess, u_guess)
+            stats = solve.stats()
             ok = bool(stats.get("success", False))
             self.last_iterations = int(stats.get("iter_count", -1))
             z_sol, u_sol = np.array(z_sol), np.array(u_sol)

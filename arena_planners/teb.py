@@ -91,6 +91,12 @@ class TEBPlanner(LocalPlanner):
 
     Params = TEBParams
 
+    @property
+    def keep_out(self) -> float:
+        """Robot radius (params/robot.yaml) + min_obstacle_dist: the distance from the robot's centre that
+        the planner keeps from every scan hit [m]."""
+        return self.robot.radius + self.params.min_obstacle_dist
+
     def __init__(self, robot, params=None):
         super().__init__(robot, params)
         self._functions: dict[int, ca.Function] = {}
@@ -148,7 +154,7 @@ class TEBPlanner(LocalPlanner):
                 np.sqrt(p.weight_kinematics_nh) * (cm * dy - sm * dx),
                 np.sqrt(p.weight_kinematics_forward) * hinge(-(dx * c[:-1] + dy * s[:-1]))]
         if hits is not None:
-            keep_out = r.radius + p.min_obstacle_dist
+            keep_out = self.keep_out
             for j in range(k):
                 ox, oy = hits[j, :].T, hits[k + j, :].T  # column i: pose i's x_0..x_k-1, y_0..y_k-1
                 d = ca.sqrt((xs[1:-1] - ox) ** 2 + (ys[1:-1] - oy) ** 2 + 1e-9)
@@ -304,7 +310,7 @@ class TEBPlanner(LocalPlanner):
         # the path may lead at most ESCAPE_SLACK closer to those hits, never nearer contact than
         # half of that: braking there would leave the robot a sitting duck.
         r = self.robot.radius
-        inside = d[0] < r + self.params.min_obstacle_dist
+        inside = d[0] < self.keep_out
         if not inside.any():
             return bool(d.min() >= r)
         d_now = d[0, inside].min()

@@ -63,20 +63,9 @@ def wall_clearance(dist, ox, oy, res, x, y, rmax):
 
 
 @njit(cache=True)
-def block_motion(dist, ox, oy, res, x0, y0, x1, y1, radius, rmax):
-    """Move the robot disc from (x0, y0) towards (x1, y1) without entering a wall.
-
-    Returns (x, y, blocked, clearance at the end). The allowed clearance is ``radius``, or
-    the clearance at the start when that is already smaller (the robot may move out, never
-    further in). ``rmax`` (> radius) bounds the exact clearance search.
-    """
-    c1 = wall_clearance(dist, ox, oy, res, x1, y1, rmax)
-    if c1 >= radius:
-        return x1, y1, False, c1
-    c0 = wall_clearance(dist, ox, oy, res, x0, y0, rmax)
-    need = min(radius, c0)
-    if c1 >= c0:
-        return x1, y1, False, c1
+def _cut_back(dist, ox, oy, res, x0, y0, x1, y1, need, c0, rmax):
+    """Bisect the segment (x0, y0) -> (x1, y1), whose start clears ``need`` (clearance c0) and
+    whose end does not, to the farthest point that still clears it: (x, y, clearance)."""
     lo = 0.0
     hi = 1.0
     c_lo = c0
@@ -88,7 +77,44 @@ def block_motion(dist, ox, oy, res, x0, y0, x1, y1, radius, rmax):
             c_lo = cm
         else:
             hi = mid
-    return x0 + lo * (x1 - x0), y0 + lo * (y1 - y0), True, c_lo
+    return x0 + lo * (x1 - x0), y0 + lo * (y1 - y0), c_lo
+
+
+@njit(cache=True)
+def block_motion(dist, ox, oy, res, x0, y0, x1, y1, radius, rmax):
+    """Move the robot disc from (x0, y0) towards (x1, y1) without entering a wall.
+
+    Returns (x, y, blocked, clearance at the end). The allowed clearance is ``radius``, or
+    the clearance at the start when that is already smaller (the robot may move out, never
+    further in). ``rmax`` (> radius) bounds the exact clearance search. A step longer than
+    half the radius, from a free start, is checked at points half a radius apart, so that a
+    wall thinner than the step cannot be jumped over (a small robot at a high speed).
+    """
+    c0 = -1.0
+    n = int(math.ceil(math.hypot(x1 - x0, y1 - y0) / (0.5 * radius)))
+    if n > 1:
+        c0 = wall_clearance(dist, ox, oy, res, x0, y0, rmax)
+        if c0 >= radius:
+            xa, ya, ca = x0, y0, c0
+            for k in range(1, n):
+                xb = x0 + (k / n) * (x1 - x0)
+                yb = y0 + (k / n) * (y1 - y0)
+                cb = wall_clearance(dist, ox, oy, res, xb, yb, rmax)
+                if cb < radius:
+                    x, y, c = _cut_back(dist, ox, oy, res, xa, ya, xb, yb, radius, ca, rmax)
+                    return x, y, True, c
+                xa, ya, ca = xb, yb, cb
+            x0, y0, c0 = xa, ya, ca  # the rest is one short piece
+    c1 = wall_clearance(dist, ox, oy, res, x1, y1, rmax)
+    if c1 >= radius:
+        return x1, y1, False, c1
+    if c0 < 0.0:
+        c0 = wall_clearance(dist, ox, oy, res, x0, y0, rmax)
+    need = min(radius, c0)
+    if c1 >= c0:
+        return x1, y1, False, c1
+    x, y, c = _cut_back(dist, ox, oy, res, x0, y0, x1, y1, need, c0, rmax)
+    return x, y, True, c
 
 
 @njit(cache=True)

@@ -186,8 +186,8 @@ class ArenaWorlds:
         r = self.sim.step(self.command(actions))
         self.update_subgoals(np.ones(self.n, dtype=bool))
         obs = self.observations()
-        min_range = np.minimum(r.scan.min(axis=1), self.range_max)
-        terms = reward_terms(self.reward_params, prev_pos, r.pose[:, :2], prev_sub, min_range,
+        min_clearance = np.minimum(r.scan.min(axis=1), self.range_max) - self.robot.radius
+        terms = reward_terms(self.reward_params, prev_pos, r.pose[:, :2], prev_sub, min_clearance,
                              r.reason == GOAL, r.collided > 0, r.reason == TIMEOUT)
         return obs, total(terms), r.terminated, r.truncated, terms, r.reason
 

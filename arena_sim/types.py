@@ -19,7 +19,7 @@ ROBOT_PARAMS_FILE = PARAMS_DIR / "robot.yaml"
 class RobotParams:
     """Robot limits, shared by the simulator and every planner (params/robot.yaml)."""
 
-    radius: float = param(0.3, 0.05, 2.0, help="robot disc radius [m]")
+    radius: float = param(0.113, 0.05, 2.0, help="robot disc radius [m] (TurtleBot3 Burger)")
     v_min: float = param(0.0, -1.0, 0.0, help="minimum linear velocity [m/s]")
     v_max: float = param(0.3, 0.01, 5.0, help="maximum linear velocity [m/s]")
     w_max: float = param(2.7, 0.01, 10.0, help="maximum |angular velocity| [rad/s]")

@@ -9,6 +9,7 @@ local_planner:
     max_iter: 100          # solver iteration limit
     tol: 0.001             # solver convergence tolerance
     mu_init: 0.01          # initial barrier parameter (small: the warm start is near the solution)
+    cold_mu_init: 0.1      # initial barrier of a solve from standing still (after a reset or a failed solve)
     max_obstacles: 10      # most obstacle circles kept from the scan (nearest first)
     obstacle_cell: 0.2     # scan hits are clustered into cells of this size [m]
     obstacle_range: 2.0    # scan hits farther from the robot are ignored [m]

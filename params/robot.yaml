@@ -1,7 +1,7 @@
 # Robot limits shared by the simulator and every planner (REP-103 units).
 robot:
   ros__parameters:
-    radius: 0.3          # m
+    radius: 0.113        # m: the paper's TurtleBot3 Burger (Arena-Rosnav robot table)
     v_min: 0.0           # m/s
     v_max: 0.3           # m/s
     w_max: 2.7           # rad/s

@@ -65,10 +65,10 @@ def test_each_reward_term_on_hand_made_transitions():
     prev = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
     pos = np.array([[0.03, 0.0], [-0.02, 0.0], [0.0, 0.0], [0.03, 0.0], [0.01, 0.0]])
     sub = np.array([[1.0, 0.0]] * 5)
-    min_range = np.array([2.0, 2.0, 2.0, 0.35, 2.0])
+    min_clearance = np.array([2.0, 2.0, 2.0, 0.05, 2.0])  # closest scan hit minus the robot radius
     reached = np.array([False, False, False, False, True])
     collided = np.array([False, False, False, True, False])
-    terms = reward_terms(p, prev, pos, sub, min_range, reached, collided)
+    terms = reward_terms(p, prev, pos, sub, min_clearance, reached, collided)
     np.testing.assert_allclose(terms["progress"], [0.25 * 0.03, 0.4 * -0.02, 0.0, 0.25 * 0.03, 0.25 * 0.01])
     np.testing.assert_allclose(terms["move"], [0, 0, -0.01, 0, 0])
     np.testing.assert_allclose(terms["danger"], [0, 0, 0, -0.15, 0])
@@ -76,7 +76,7 @@ def test_each_reward_term_on_hand_made_transitions():
     np.testing.assert_allclose(terms["success"], [0, 0, 0, 0, 15.0])
     np.testing.assert_allclose(terms["time"], [0, 0, 0, 0, 0])  # not in the paper: off by default
     np.testing.assert_allclose(total(terms), sum(terms[k] for k in terms))
-    timed = reward_terms(RewardParams(time=-0.005), prev, pos, sub, min_range, reached, collided)
+    timed = reward_terms(RewardParams(time=-0.005), prev, pos, sub, min_clearance, reached, collided)
     np.testing.assert_allclose(timed["time"], [-0.005] * 5)
     np.testing.assert_allclose(total(timed), total(terms) - 0.005)
     np.testing.assert_allclose(terms["timeout"], [0, 0, 0, 0, 0])  # no time limit reached

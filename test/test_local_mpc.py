@@ -81,7 +81,8 @@ class FailingSolve:
 @pytest.mark.parametrize("raise_error", [False, True])
 def test_solver_failure_brakes_and_is_counted(raise_error):
     planner = make_planner("mpc")
-    planner._solve = FailingSolve(planner._solve, raise_error)
+    planner._solve = FailingSolve(planner._solve, raise_error)  # warm and cold solves both fail
+    planner._solve_cold = FailingSolve(planner._solve_cold, raise_error)
     obs = corridor_obs(velocity=(0.3, 1.5))
     v, w = planner.compute(obs)
     r = planner.robot

@@ -93,10 +93,10 @@ def test_avoids_a_crossing_obstacle(planner, x_cross, speed, y0, side, request):
 @pytest.mark.parametrize("case", ["wall_beside", "obstacle_ahead"])
 def test_recovers_from_a_start_inside_the_margin(planner, case):
     if case == "wall_beside":  # 2 cm between the disc and a wall on its left
-        world = TinyWorld(walls=np.array([[-1.0, 0.32, 3.0, 0.32]]))
+        world = TinyWorld(walls=np.array([[-1.0, ROBOT.radius + 0.02, 3.0, ROBOT.radius + 0.02]]))
         path, goal = np.array([[0.0, 0.0], [0.5, -0.3], [2.0, -0.3]]), [2.0, -0.3]
     else:  # 2 cm between the disc and an obstacle dead ahead; the plan goes around it
-        world = TinyWorld(circles=np.array([[0.62, 0.0, 0.0, 0.0, 0.3]]))
+        world = TinyWorld(circles=np.array([[ROBOT.radius + 0.32, 0.0, 0.0, 0.0, 0.3]]))
         path, goal = np.array([[0.0, 0.0], [0.3, -0.7], [1.0, -0.7], [2.0, 0.0]]), [2.0, 0.0]
     run = closed_loop(planner, world, [0.0, 0.0, 0.0], goal, 350, path=path)
     assert run.min_gap(ROBOT.radius) > 0.0

@@ -14,7 +14,7 @@ from arena_sim.types import RobotParams
 from arena_sim.world import World
 
 RES = 0.05
-ROBOT = RobotParams()  # radius 0.3
+ROBOT = RobotParams()  # the Burger: radius 0.113 m
 
 
 def octile_graph(blocked):
@@ -162,12 +162,15 @@ def test_inflation_is_robot_radius_plus_margin():
     grid = planner.blocked_grid(world)
     centres_x = (np.arange(160) + 0.5) * RES
     row = grid[60].astype(bool)
-    # Cells with a centre nearer than 0.4 m to the wall are blocked, others free.
+    # Cells with a centre nearer than robot radius + 0.1 m to the wall are blocked, others free.
+    inflation = ROBOT.radius + 0.1
+    assert planner.inflation_radius == pytest.approx(inflation)
     gap = np.minimum(np.abs(centres_x - 4.0), np.abs(centres_x - 4.1))
     inside_wall = (centres_x > 4.0) & (centres_x < 4.1)
     assert row[inside_wall].all()
-    assert row[(gap < 0.4 - 0.026) & ~inside_wall].all()
-    assert not row[(gap > 0.4 + 0.026) & ~inside_wall & (centres_x > 0.45) & (centres_x < 7.55)].any()
+    assert row[(gap < inflation - 0.026) & ~inside_wall].all()
+    border = inflation + 0.05  # the room's own walls
+    assert not row[(gap > inflation + 0.026) & ~inside_wall & (centres_x > border) & (centres_x < 8.0 - border)].any()
     with pytest.raises(PlanningError, match="unreachable"):
         planner.plan(world, (1.0, 3.0), (7.0, 3.0))
 
@@ -178,7 +181,7 @@ def test_scan_layer_routes_around_a_blocking_point():
     start, goal = (1.0, 3.0), (7.0, 3.0)
     free_path = planner.plan(world, start, goal)
     assert len(free_path) == 2  # a straight line in an empty room
-    blocker = np.array([[4.0, 3.0], [4.0, 3.1], [4.0, 2.9]])  # scan hits on the straight line
+    blocker = np.stack([np.full(5, 4.0), np.linspace(2.8, 3.2, 5)], axis=1)  # scan hits across the straight line
     path = planner.plan(world, start, goal, scan_points=blocker)
     grid = planner.blocked_grid(world, blocker)
     assert_path_out_of_inflation(grid, path, world)
@@ -208,7 +211,8 @@ def test_scan_layer_closing_the_only_corridor_makes_the_goal_unreachable():
 def test_start_inside_inflation_is_snapped():
     world = room_world(walls=[(0, 90, 80, 82)])  # wall at x = 4.0..4.1 m, the way around at the top
     planner = AStarPlanner(ROBOT, AStarParams())
-    start = np.array([3.85, 1.0])  # 0.15 m from the wall: inside the 0.45 m inflation
+    start = np.array([3.95, 1.0])  # 0.05 m from the wall: inside the inflation (radius + 0.15 m)
+    assert 4.0 - start[0] < planner.inflation_radius
     goal = np.array([6.0, 1.0])
     path = planner.plan(world, start, goal)
     grid = planner.blocked_grid(world)
@@ -218,7 +222,7 @@ def test_start_inside_inflation_is_snapped():
     assert not grid[iy, ix]
     assert np.allclose(snapped, world.cell_to_world([ix, iy]))  # a free cell's centre
     assert np.linalg.norm(snapped - start) <= planner.params.snap_distance
-    assert snapped[0] < 4.0 - 0.3  # snapped away from the wall on the robot's side
+    assert snapped[0] < 4.0 - ROBOT.radius  # snapped away from the wall on the robot's side
     assert_path_out_of_inflation(grid, path, world, skip_first=True)
 
 

@@ -26,7 +26,7 @@ def write(tmp_path, text):
 
 def test_robot_defaults_match_the_issue():
     r = RobotParams.load()
-    assert (r.radius, r.v_min, r.v_max, r.w_max) == (0.3, 0.0, 0.3, 2.7)
+    assert (r.radius, r.v_min, r.v_max, r.w_max) == (0.113, 0.0, 0.3, 2.7)  # TurtleBot3 Burger; the paper's actions
     assert (r.acc_v, r.acc_w, r.control_dt, r.lidar_beams, r.lidar_range_max) == (2.5, 3.2, 0.1, 360, 3.5)
     assert r.dt_ns == 100_000_000
 

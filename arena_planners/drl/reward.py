@@ -3,7 +3,8 @@
 R = r_s + r_c + r_d + r_p + r_m (+ r_t + r_o, not in the paper, 0 by default) with
 - success  r_s = +15 when the robot is within the goal radius,
 - collision r_c = -10 when it touches a wall or an obstacle (the episode ends in training),
-- danger   r_d = -0.15 while the closest scan reading is under ``safe_distance``,
+- danger   r_d = -0.15 while the gap between the robot's disc and the closest scan hit is under
+  ``safe_clearance`` (so the danger zone follows the robot's radius from params/robot.yaml),
 - progress r_p = 0.25 d if d >= 0 else 0.4 d, d = |p_{t-1} - g_{t-1}| - |p_t - g_{t-1}|, measured
   against the previous step's subgoal g_{t-1} (the subgoal moves with the robot, so the distance
   to the current one barely changes),
@@ -33,8 +34,8 @@ TERMS = ("success", "collision", "danger", "progress", "move", "time", "timeout"
 class RewardParams:
     success: float = param(15.0, 0.0, 1000.0, help="reward on reaching the goal")
     collision: float = param(-10.0, -1000.0, 0.0, help="reward on a collision")
-    danger: float = param(-0.15, -100.0, 0.0, help="reward per step while the closest scan reading < safe_distance")
-    safe_distance: float = param(0.4, 0.0, 10.0, help="scan range below which the danger term applies [m]")
+    danger: float = param(-0.15, -100.0, 0.0, help="reward per step while the closest scan hit is nearer than safe_clearance to the robot's disc")
+    safe_clearance: float = param(0.1, 0.0, 10.0, help="gap from the robot's disc to a scan hit below which the danger term applies [m]")
     progress_gain: float = param(0.25, 0.0, 100.0, help="w_p: reward per metre of progress towards the subgoal")
     regress_gain: float = param(0.4, 0.0, 100.0, help="w_n: penalty per metre moved away from the subgoal")
     move: float = param(-0.01, -100.0, 0.0, help="reward per step in which the robot did not move")
@@ -44,11 +45,11 @@ class RewardParams:
 
 
 def reward_terms(p: RewardParams, prev_position: np.ndarray, position: np.ndarray, prev_subgoal: np.ndarray,
-                 min_range: np.ndarray, reached: np.ndarray, collided: np.ndarray,
+                 min_clearance: np.ndarray, reached: np.ndarray, collided: np.ndarray,
                  timed_out: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Each term for N transitions (all arrays have leading dimension N; positions in m, map frame).
 
-    ``min_range``: closest scan reading after the step (m); ``reached``/``collided``/``timed_out``
+    ``min_clearance``: closest scan reading after the step minus the robot's radius (m); ``reached``/``collided``/``timed_out``
     (the step reached the time limit; None: never): bool.
     Returns {term: (N,) float64}; the reward is their sum (``total``).
     """
@@ -60,7 +61,7 @@ def reward_terms(p: RewardParams, prev_position: np.ndarray, position: np.ndarra
     return {
         "success": np.where(reached, p.success, 0.0),
         "collision": np.where(collided, p.collision, 0.0),
-        "danger": np.where(np.asarray(min_range) < p.safe_distance, p.danger, 0.0),
+        "danger": np.where(np.asarray(min_clearance) < p.safe_clearance, p.danger, 0.0),
         "progress": np.where(d >= 0.0, p.progress_gain * d, p.regress_gain * d),
         "move": np.where(moved < p.still_distance, p.move, 0.0),
         "time": np.full(moved.shape, p.time),

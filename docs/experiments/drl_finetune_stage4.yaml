@@ -52,7 +52,7 @@ reward:
     success: 15.0
     collision: -10.0
     danger: -0.15
-    safe_distance: 0.4
+    safe_clearance: 0.1         # m from the robot's disc (params/robot.yaml radius) to a scan hit; the paper gives no d_safe
     progress_gain: 0.25
     regress_gain: 0.4
     move: -0.01
