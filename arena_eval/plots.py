@@ -7,8 +7,12 @@
   speed, as in the paper).
 - ``speeds_<map>.png`` (Fig. 5/6 d-e): collisions and time over the obstacle speed, summed
   (collisions) or averaged (time, over successful episodes) over the obstacle counts.
+- ``relative_<map>.png`` (Fig. 5/6 f): each planner's performance relative to the ARENA
+  (``drl``) planner over the obstacle speed, when drl is among the planners (see ``relative``).
 - ``trajectories_<map>_o<N>_v<speed>.png`` (Fig. 4): every episode's trajectory per
   planner over the map, collisions as circles of the robot radius, start and goal marked.
+- ``fig4_v<speed>.png`` (Fig. 4 as the paper has it): the six scenarios (office and empty x
+  5/10/20 obstacles) at the highest speed in one figure, the obstacles' segments as arrows.
 Time and path are means over successful episodes, collisions totals, as in summary.csv.
 """
 from __future__ import annotations
@@ -114,6 +118,47 @@ def plot_metrics(summary: list[dict], out_dir: Path) -> list[Path]:
     return files
 
 
+def relative(summary: list[dict], planner: str, reference: str, map_: str, speed: float) -> float:
+    """The paper's Fig. 5/6 (f): a planner's performance relative to ``reference`` [%].
+
+    Over the cells of one map and speed: success (robustness) as planner / reference, time to
+    goal (efficiency) and collisions (safety) as reference / planner, so that above 100 % is
+    better than the reference in each; the three are averaged (the paper adds them; the mean
+    keeps the reference at 100 %). Collisions count +1 on both sides (a planner without one)."""
+    def agg(p):
+        cs = [s for s in summary if s["planner"] == p and s["map"] == map_ and s["speed"] == speed]
+        eps = sum(s["episodes"] for s in cs)
+        wins = [(s["episodes"] * s["success_pct"] / 100, s["time_s"]) for s in cs]
+        n_win = sum(w for w, _ in wins)
+        t = sum(w * t for w, t in wins if w > 0) / n_win if n_win else math.nan
+        return 100 * n_win / eps if eps else math.nan, t, sum(s["collisions"] for s in cs)
+    s_p, t_p, c_p = agg(planner)
+    s_r, t_r, c_r = agg(reference)
+    parts = [s_p / s_r if s_r else math.nan, t_r / t_p if t_p else math.nan, (c_r + 1) / (c_p + 1)]
+    return 100 * float(np.mean(parts))
+
+
+def plot_relative(summary: list[dict], out_dir: Path, reference: str = "drl") -> list[Path]:
+    """Fig. 5/6 (f) per map; nothing when the reference planner is not in the results."""
+    if reference not in {s["planner"] for s in summary}:
+        return []
+    plt = _plt()
+    files = []
+    for map_ in dict.fromkeys(s["map"] for s in summary):
+        cells = [s for s in summary if s["map"] == map_]
+        planners = list(dict.fromkeys(s["planner"] for s in cells))
+        speeds = sorted({s["speed"] for s in cells})
+        fig, ax = plt.subplots(figsize=(5, 3.6))
+        for pi, planner in enumerate(planners):
+            ax.plot(speeds, [relative(cells, planner, reference, map_, v) for v in speeds], marker="o",
+                    color=COLORS[pi % len(COLORS)], label=planner)
+        _label_axes([ax], speeds, "obstacle speed [m/s]", [f"performance relative to {reference} [%]"])
+        ax.legend(fontsize=8)
+        ax.set_title(f"{_map_label(map_)}: mean of success, time and collision ratios")
+        files.append(_save(fig, out_dir / f"relative_{_safe(_map_label(map_))}.png"))
+    return files
+
+
 def _load_world(map_: str):
     from arena_sim.world import World
     try:
@@ -179,6 +224,88 @@ def plot_trajectories(rows: list[dict], traj_dir: Path | list[Path], out_dir: Pa
     return files
 
 
+def _trajectory(traj_dirs: list[Path], r: dict) -> dict | None:
+    key = CellKey(r["planner"], r["map"], r["obstacles"], r["speed"], r["seed"])
+    name = f"{key.slug}_ep{r['episode']}.json"
+    f = next((d / name for d in traj_dirs if (d / name).is_file()), None)
+    return json.loads(f.read_text(encoding="utf-8")) if f is not None else None
+
+
+def plot_fig4(rows: list[dict], traj_dirs: list[Path], out_dir: Path, robot_radius: float | None = None,
+              episodes_per_planner: int = 10) -> list[Path]:
+    """The paper's Fig. 4: one panel per scenario (map x obstacle count) at the highest speed,
+    the first ``episodes_per_planner`` trajectories of each planner, collisions as circles and
+    each obstacle's segment as an arrow from its start to its end (the scenario file's)."""
+    if not rows:
+        return []
+    plt = _plt()
+    from matplotlib.patches import Circle
+    from arena_sim.scenario import resolve_scenario
+    if robot_radius is None:
+        from arena_sim.types import RobotParams
+        robot_radius = RobotParams.load().radius
+    speed = max(r["speed"] for r in rows)
+    panels = sorted({(r["map"], r["obstacles"]) for r in rows if r["speed"] == speed},
+                    key=lambda k: (k[0] != "office", k[0], k[1]))
+    maps = list(dict.fromkeys(m for m, _ in panels))
+    counts = sorted({n for _, n in panels})
+    fig, axes = plt.subplots(len(maps), len(counts), figsize=(4.2 * len(counts), 4.2 * len(maps)), squeeze=False)
+    planners = list(dict.fromkeys(r["planner"] for r in rows))
+    for ax in axes.ravel():
+        ax.set_axis_off()
+    for mi, map_ in enumerate(maps):
+        for ci, n in enumerate(counts):
+            if (map_, n) not in panels:
+                continue
+            ax = axes[mi, ci]
+            ax.set_axis_on()
+            try:
+                world, sc = resolve_scenario(map_, obstacles=n, speed=speed)
+            except ArenaError:
+                world, sc = _load_world(map_), None
+            if world is not None:
+                x0, y0 = world.origin
+                ax.imshow(world.occupied, origin="lower", cmap="Greys", vmin=0, vmax=1.6, interpolation="nearest",
+                          extent=(x0, x0 + world.width_m, y0, y0 + world.height_m))
+            for g in (sc.obstacles if sc is not None else ()):
+                if g.motion == "waypoints" and len(g.waypoints) >= 2:
+                    (ax_, ay_), (bx_, by_) = g.waypoints[0], g.waypoints[-1]
+                    ax.annotate("", xy=(bx_, by_), xytext=(ax_, ay_),
+                                arrowprops=dict(arrowstyle="->", color="dimgray", lw=0.8))
+            for pi, planner in enumerate(planners):
+                color = COLORS[pi % len(COLORS)]
+                cell = [r for r in rows if (r["planner"], r["map"], r["obstacles"], r["speed"]) == (planner, map_, n, speed)]
+                for k, r in enumerate(cell[:episodes_per_planner]):
+                    doc = _trajectory(traj_dirs, r)
+                    if doc is None:
+                        continue
+                    traj = np.asarray(doc["trajectory"], dtype=float).reshape(-1, 4)
+                    ax.plot(traj[:, 1], traj[:, 2], color=color, alpha=0.5, lw=0.9, label=planner if k == 0 else None)
+                    for cx, cy in np.asarray(doc["collision_positions"], dtype=float).reshape(-1, 2):
+                        ax.add_patch(Circle((cx, cy), robot_radius, fill=False, ec=color, alpha=0.6))
+            if sc is not None and not isinstance(sc.start, str):
+                ax.plot(*sc.start[:2], marker="o", color="black", ms=4)
+            if sc is not None and not isinstance(sc.goal, str):
+                ax.plot(*sc.goal[:2], marker="*", color="gold", mec="black", ms=10)
+            ax.set_aspect("equal")
+            ax.set_title(f"{_map_label(map_)}, {n} obstacles, {speed:g} m/s", fontsize=9)
+            ax.tick_params(labelsize=7)
+    handles, labels = [], []
+    for ax in axes.ravel():
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    if handles:
+        fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=9)
+    fig.suptitle("Trajectories (circles: collisions; arrows: obstacle segments)")
+    fig.tight_layout(rect=(0, 0.04, 1, 0.97))
+    path = out_dir / f"fig4_v{speed:g}.png"
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return [path]
+
+
 def make_plots(results_dir: str | Path | list, out: str | Path | None = None) -> list[Path]:
     """Every plot of one results directory, or of several merged (e.g. one run per planner);
     PNGs into ``out`` (default: the first directory's plots/). Returns the PNG paths.
@@ -191,7 +318,9 @@ def make_plots(results_dir: str | Path | list, out: str | Path | None = None) ->
     rows = [parse_row(r) for d in dirs for r in read_episodes(d / EPISODES_CSV)]
     out = Path(out) if out is not None else dirs[0] / "plots"
     out.mkdir(parents=True, exist_ok=True)
-    return plot_metrics(summary, out) + plot_trajectories(rows, [d / TRAJECTORIES for d in dirs], out)
+    traj_dirs = [d / TRAJECTORIES for d in dirs]
+    return (plot_metrics(summary, out) + plot_relative(summary, out) + plot_trajectories(rows, traj_dirs, out)
+            + plot_fig4(rows, traj_dirs, out))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -92,17 +92,23 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", required=True, type=Path, help="results directory")
     p.add_argument("--resume", action="store_true", help="continue the run in --out, skipping finished episodes")
     p.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--episodes", type=int, default=None,
+                   help="run only the first N episodes of every cell (a chunk of a long grid: the table fills evenly; "
+                        "a later --resume with a larger N or none goes on)")
     args = p.parse_args(argv)
     if args.jobs < 1:
         return cli.fail(f"--jobs = {args.jobs} must be >= 1")
+    if args.episodes is not None and args.episodes < 1:
+        return cli.fail(f"--episodes = {args.episodes} must be >= 1")
     writer = None
     try:
         suite = SuiteParams.load(args.suite)
         specs = grid(suite)
         _check_cells(specs)
         writer = ResultsWriter(args.out, [s.key for s in specs], resume=args.resume)
-        tasks = [(s, k) for s in specs for k in range(suite.episodes) if not writer.done(s.key, k)]
-        total = len(specs) * suite.episodes
+        episodes = suite.episodes if args.episodes is None else min(args.episodes, suite.episodes)
+        tasks = [(s, k) for s in specs for k in range(episodes) if not writer.done(s.key, k)]
+        total = len(specs) * episodes
         with cli.progress(total, total - len(tasks), args.suite.stem) as bar:
             if args.jobs == 1:
                 results = map(run_one, tasks)

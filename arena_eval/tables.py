@@ -2,6 +2,7 @@
 
     python -m arena_eval.tables DIR [--long]
     python -m arena_eval.tables DIR --compare OTHER_DIR   # e.g. spatial_horizon vs subsample
+    python -m arena_eval.tables DIR [DIR ...] --paper     # Table I, ours beside the paper's (arena_eval.paper_table)
 
 ``paper_tables``: one table per map; rows are planners grouped by obstacle speed, columns
 are Time [s], Path [m], Collisions, Success [%] for each obstacle count, as in the paper.
@@ -138,6 +139,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--long", action="store_true", help="one row per cell instead of the paper's layout")
     p.add_argument("--compare", type=Path, help="a second results directory to set side by side (same planners)")
     p.add_argument("--overall", action="store_true", help="one row per planner: totals over its cells, success per map")
+    p.add_argument("--paper", action="store_true",
+                   help="Table I as the paper has it (two-map means, Overall/Empty/Office), ours (paper) in each entry, "
+                        "and each planner's success with a 95 %% interval")
     args = p.parse_args(argv)
 
     def load(path: Path):
@@ -149,6 +153,9 @@ def main(argv: list[str] | None = None) -> int:
         return cli.fail(str(e))
     if other is not None:
         print(compare_table(summaries, other, "+".join(path.name for path in args.path), args.compare.name))
+    elif args.paper:
+        from arena_eval.paper_table import success_intervals, table_one
+        print(table_one(summaries) + "\n\n" + success_intervals(summaries))
     elif args.overall:
         print(overall_table(summaries))
     else:

@@ -104,7 +104,7 @@ def test_parallel_suite_equals_serial_suite_and_plots(tmp_path):
     assert [(r["speed"], r["episode"]) for r in rows] == [("0.1", "0"), ("0.2", "0")]
     pngs = plots.make_plots(serial)
     names = sorted(p.name for p in pngs)
-    assert names == ["metrics_empty.png", "speeds_empty.png", "trajectories_empty_o1_v0.1.png",
+    assert names == ["fig4_v0.2.png", "metrics_empty.png", "speeds_empty.png", "trajectories_empty_o1_v0.1.png",
                      "trajectories_empty_o1_v0.2.png"]
     assert all(p.stat().st_size > 10_000 for p in pngs)
     # Several directories merge (one planner each); the trajectories come from each one's folder.
@@ -114,6 +114,20 @@ def test_parallel_suite_equals_serial_suite_and_plots(tmp_path):
     assert sorted(p.name for p in merged) == names and all(p.parent == tmp_path / "figs" for p in merged)
     with pytest.raises(ArenaError, match="is in both"):
         plots.make_plots([serial, parallel], tmp_path / "figs2")
+
+
+def test_a_grid_in_chunks_of_episodes_equals_one_run(tmp_path):
+    f = tmp_path / "suite.yaml"
+    f.write_text("suite:\n  ros__parameters:\n    maps: [empty]\n    obstacles: [1]\n    speeds: [0.1, 0.2]\n"
+                 "    planners: [dwa]\n    episodes: 2\n    seed: 5\n")
+    whole, chunks = tmp_path / "whole", tmp_path / "chunks"
+    assert suite.main(["--suite", str(f), "--out", str(whole)]) == 0
+    assert suite.main(["--suite", str(f), "--out", str(chunks), "--episodes", "1"]) == 0
+    rows = read_episodes(chunks / "episodes.csv")
+    assert [(r["speed"], r["episode"]) for r in rows] == [("0.1", "0"), ("0.2", "0")]  # every cell's first
+    assert suite.main(["--suite", str(f), "--out", str(chunks), "--resume"]) == 0
+    assert files(whole) == files(chunks)
+    assert suite.main(["--suite", str(f), "--out", str(chunks), "--episodes", "0"]) == 2
 
 
 def test_sigterm_stops_a_parallel_suite_and_its_workers(tmp_path):
