@@ -242,6 +242,10 @@ def build_parser() -> argparse.ArgumentParser:
     hz.add_argument("--count", type=int, default=0, help="exit after this many messages (0: never)")
     hz.add_argument("--duration", type=float, default=None, help="exit after this many seconds")
     hz.add_argument("--timeout", type=float, default=None, help="exit 1 if no message within this many seconds")
+    # --domain-id also after the command (``topic list --domain-id 7``, as README writes it);
+    # SUPPRESS keeps the value given before the command when none is given after it.
+    for cmd in (ls, echo, hz):
+        cmd.add_argument("--domain-id", type=int, default=argparse.SUPPRESS, help="ROS domain id (as before the command)")
     return p
 
 

@@ -125,3 +125,14 @@ def test_echo_timeout_and_bad_arguments(capsys, tmp_path, monkeypatch):
     with pytest.raises(SystemExit) as e:
         topic.main(["frobnicate"])
     assert e.value.code == 2
+
+
+@pytest.mark.parametrize("argv", [["--domain-id", "7", "list"], ["list", "--domain-id", "7"],
+                                  ["--domain-id", "3", "echo", "/odom", "--domain-id", "7"]])
+def test_domain_id_before_or_after_the_command(argv):
+    # README writes `python -m arena_sim.topic list --domain-id N`; both orders work, the last wins.
+    assert topic.build_parser().parse_args(argv).domain_id == 7
+
+
+def test_domain_id_defaults_when_not_given():
+    assert topic.build_parser().parse_args(["hz", "/scan"]).domain_id is None
