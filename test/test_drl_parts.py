@@ -215,8 +215,14 @@ def test_bad_model_files_are_config_errors(tmp_path):
         load_model(tmp_path / "missing.pt")
     junk = tmp_path / "junk.pt"
     junk.write_bytes(b"not a torch file")
-    with pytest.raises(ConfigError, match="not a loadable DRL model"):
+    with pytest.raises(ConfigError, match="not a DRL model file") as err:
         load_model(junk)
+    _one_line_of_ours(err)
+    empty = tmp_path / "empty.pt"
+    empty.write_bytes(b"")
+    with pytest.raises(ConfigError, match="not a DRL model file") as err:
+        load_model(empty)
+    _one_line_of_ours(err)
     foreign = tmp_path / "foreign.pt"
     torch.save({"weights": torch.zeros(3)}, foreign)
     with pytest.raises(ConfigError, match="not a DRL model file"):
@@ -227,5 +233,23 @@ def test_bad_model_files_are_config_errors(tmp_path):
             return (print, ("pwned",))
     evil = tmp_path / "evil.pt"
     torch.save({"format": "arena.drl/1", "x": Evil()}, evil)
-    with pytest.raises(ConfigError, match="not a loadable DRL model"):
+    with pytest.raises(ConfigError, match="not a weights-only DRL model") as err:
         load_model(evil)
+    _one_line_of_ours(err)
+    from arena_planners.drl.network import model_dict
+    wrong = model_dict(ActorCritic(NetworkConfig(scan_size=8, fc_size=16, memory_size=8)))
+    wrong["config"]["fc_size"] = 32  # the weights are of a 16-wide network
+    torch.save(wrong, tmp_path / "wrong.pt")
+    with pytest.raises(ConfigError, match=r"does not match the network \(the shape of [\w.]+ differs\)") as err:
+        load_model(tmp_path / "wrong.pt")
+    _one_line_of_ours(err)
+    wrong["config"]["colour"] = "red"
+    torch.save(wrong, tmp_path / "unknown.pt")
+    with pytest.raises(ConfigError, match="config key 'colour' is unknown"):
+        load_model(tmp_path / "unknown.pt")
+
+
+def _one_line_of_ours(err):
+    """One line, whole words of ours: no torch advice, nothing cut off (issue 17)."""
+    text = str(err.value)
+    assert "\n" not in text and "PyTorch" not in text and "weights_only" not in text and text.rstrip()[-1] in ".)d", text

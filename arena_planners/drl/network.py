@@ -144,7 +144,7 @@ def load_model(path: str | Path) -> tuple[ActorCritic, dict]:
     try:
         data = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as e:  # noqa: BLE001 - any unpickling failure is a bad file for the user
-        raise ConfigError(f"{path}: not a loadable DRL model ({type(e).__name__}: {str(e).splitlines()[0][:120]})") from None
+        raise ConfigError(f"{path}: {_load_failure(path, e)}") from None
     if isinstance(data, dict) and "model" in data and isinstance(data["model"], dict):
         data = data["model"]  # a training checkpoint holds the model under "model"
     if not isinstance(data, dict) or data.get("format") != MODEL_FORMAT:
@@ -153,9 +153,39 @@ def load_model(path: str | Path) -> tuple[ActorCritic, dict]:
         net = ActorCritic(NetworkConfig(**data["config"]))
         net.load_state_dict(data["state_dict"])
     except (TypeError, KeyError, RuntimeError) as e:
-        raise ConfigError(f"{path}: DRL model does not match the network ({str(e).splitlines()[0][:120]})") from None
+        raise ConfigError(f"{path}: DRL model does not match the network ({_mismatch(e)})") from None
     net.eval()
     return net, dict(data.get("meta", {}))
+
+
+def _mismatch(e: Exception) -> str:
+    """The first thing that differs between a model file and the network, in whole words."""
+    import re
+    text = str(e)
+    for pattern, say in ((r"size mismatch for ([\w.]+)", "the shape of {} differs"),
+                         (r"Missing key\(s\) in state_dict: \"([\w.]+)\"", "{} is missing"),
+                         (r"Unexpected key\(s\) in state_dict: \"([\w.]+)\"", "{} is not in the network"),
+                         (r"unexpected keyword argument '(\w+)'", "config key '{}' is unknown"),
+                         (r"missing \d+ required positional argument", "its config lacks a key")):
+        m = re.search(pattern, text)
+        if m:
+            return say.format(*m.groups())
+    return f"{type(e).__name__} while loading its weights"
+
+
+def _load_failure(path: Path, e: Exception) -> str:
+    """What a file torch could not load is not, in one line of our words (torch's own message
+    is many lines long and advises unsafe loading, which this project never does)."""
+    import zipfile
+    text = str(e)
+    if isinstance(e, (EOFError, OSError)) or path.stat().st_size == 0:
+        return "not a DRL model file (empty, cut short or unreadable)"
+    if not zipfile.is_zipfile(path):  # torch.save writes a zip archive
+        return "not a DRL model file (not a file written by torch.save; is it the right path?)"
+    if "Weights only load failed" in text or "weights_only" in text:
+        return ("not a weights-only DRL model: it holds Python objects beyond tensors, and such a file "
+                "could run code when loaded, so it is refused")
+    return "not a DRL model file (torch could not read its archive)"
 
 
 def model_dict(net: ActorCritic, meta: dict | None = None) -> dict:
