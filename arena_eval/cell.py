@@ -3,7 +3,7 @@
 Both headless runners (``arena_eval.run``, ``arena_eval.suite``) go through ``CellRunner``:
 the same parameter files as the ROS nodes (params/robot.yaml, simulator.yaml,
 global_planner.yaml, waypoint.yaml, <planner>.yaml), the same scenario resolution, the same
-episode seeds (arena_eval.seeds). An episode's result depends only on its seed, not on the
+episode seeds (arena_sim.seeds). An episode's result depends only on its seed, not on the
 episodes run before it in the same process, so resumed and parallel runs give the same rows.
 """
 from __future__ import annotations
@@ -13,9 +13,9 @@ from dataclasses import dataclass
 from arena_eval.episode import run_episode
 from arena_eval.metrics import EpisodeCollector, EpisodeRecord
 from arena_eval.results import CellKey
-from arena_eval.seeds import episode_seed
 from arena_sim.errors import ConfigError
 from arena_sim.params import PARAMS_DIR, load_params
+from arena_sim.seeds import episode_seed
 from arena_sim.types import RobotParams
 
 WAYPOINT_MODES = ("spatial_horizon", "subsample")

@@ -21,8 +21,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from arena_sim.events import EVENT_SCHEMA
 from arena_sim.errors import PlanningError
+from arena_sim.events import replan_event
 
 
 class _NoCodec:
@@ -54,12 +54,6 @@ def _codec(roundtrip: bool):
         return _NoCodec
     from arena_sim import codec  # imports rclpy's message types: only when asked for
     return codec
-
-
-def replan_event(episode: int, stamp: int, reason: str) -> dict:
-    """The ``replan`` event the waypoint side emits (arena.event/1)."""
-    return {"schema": EVENT_SCHEMA, "type": "replan", "episode": int(episode), "stamp": int(stamp),
-            "reason": reason}
 
 
 def waypoint_step(obs, waypoint, global_planner, world, codec, episode: int) -> tuple[np.ndarray, np.ndarray, list]:
@@ -94,7 +88,7 @@ def run_episode(sim, waypoint, global_planner, local_planner, seed, episode: int
     """Run one episode to its end; return all its events in order (episode_start ... episode_end).
 
     ``sim`` is an ``arena_sim.simulation.Simulation``; ``seed`` an int or SeedSequence (see
-    arena_eval.seeds); ``world`` defaults to ``sim.world`` (the map the global planner
+    arena_sim.seeds); ``world`` defaults to ``sim.world`` (the map the global planner
     sees). ``on_step(obs)`` is called with each observation the local planner gets.
     """
     codec = _codec(codec_roundtrip)

@@ -9,7 +9,7 @@
 then drawn from free space). With ``--out DIR`` it writes DIR/episodes.csv,
 DIR/summary.csv and DIR/trajectories/ (arena_eval.results); ``--resume`` skips the
 episodes already there. ``--cell-index`` selects the seeds of that cell of a suite grid
-(arena_eval.seeds), so one suite cell can be rerun alone. ``--planner-param`` overrides a key of
+(arena_sim.seeds), so one suite cell can be rerun alone. ``--planner-param`` overrides a key of
 the planner's parameter file (``--planner drl --planner-param model_path=runs/NAME/model.pt``
 evaluates a model of your own); ``--global-planner-param`` and ``--waypoint-param`` do the same for
 params/global_planner.yaml and params/waypoint.yaml (``--global-planner-param obstacle_layer=false``,
@@ -27,8 +27,8 @@ from arena_eval.cell import WAYPOINT_MODES, CellRunner, CellSpec
 from arena_eval.metrics import aggregate
 from arena_eval.results import ResultsWriter, episode_row, parse_row
 from arena_eval.tables import long_table
-from arena_planners.base import parse_param_overrides
 from arena_sim.errors import ArenaError, ConfigError
+from arena_sim.params import parse_param_overrides
 
 
 def build_parser() -> cli.Parser:

@@ -43,7 +43,7 @@ class SuiteParams:
     speeds: tuple[float, ...] = param((0.1, 0.2, 0.3), 0.0, 10.0, help="obstacle speeds [m/s]")
     planners: tuple[str, ...] = param(("dwa",), help="local planner names")
     episodes: int = param(20, 1, 100000, help="episodes per cell")
-    seed: int = param(1, 0, None, help="suite seed (episode seeds: arena_eval.seeds)")
+    seed: int = param(1, 0, None, help="suite seed (episode seeds: arena_sim.seeds)")
     waypoint_mode: str = param("", choices=("",) + WAYPOINT_MODES,
                                help="intermediate planner mode; empty = params/waypoint.yaml")
 

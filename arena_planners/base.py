@@ -109,29 +109,6 @@ def load_planner_params(name: str, path: str | Path | None = None, overrides: di
     return from_mapping(cls.Params, mapping, str(path))
 
 
-def parse_param_overrides(items: list[str], option: str = "--planner-param",
-                          where: str = "params/<planner>.yaml") -> tuple[tuple[str, object], ...]:
-    """``KEY=VALUE`` strings (a command line's) -> ((key, value), ...), values read as YAML scalars.
-
-    ConfigError for an item without ``=`` or key, or a value that is not YAML; whether the key
-    exists is checked against the planner's parameters by ``load_planner_params``.
-    """
-    import yaml
-
-    from arena_sim.params import parse_scalar
-
-    out = []
-    for item in items:
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
-            raise ConfigError(f"{option} {item!r}: expected KEY=VALUE (a key of {where})")
-        try:
-            out.append((key.strip(), parse_scalar(value)))
-        except yaml.YAMLError:
-            raise ConfigError(f"{option} {item!r}: the value is not a YAML scalar") from None
-    return tuple(out)
-
-
 def make_planner(name: str, robot: RobotParams | None = None, params_path: str | Path | None = None,
                  overrides: dict | None = None) -> LocalPlanner:
     """Build planner ``name`` from its parameter file (validated)."""

@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from arena_sim.errors import ArenaError, ConfigError
-from arena_sim.params import PARAMS_DIR
+from arena_sim.params import PARAMS_DIR, parse_param_overrides
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 # Stop escalation: (signal, seconds to wait for the nodes to exit).
@@ -156,7 +156,7 @@ def check_options(args) -> None:
         if not (PARAMS_DIR / f"{args.planner}.yaml").is_file():
             raise ConfigError(f"--planner '{args.planner}': parameter file {PARAMS_DIR / (args.planner + '.yaml')} "
                               "not found")
-        from arena_planners.base import load_planner_params, parse_param_overrides
+        from arena_planners.base import load_planner_params
         load_planner_params(args.planner, overrides=dict(parse_param_overrides(args.planner_param)))
     elif args.planner_param:
         raise ConfigError("--planner-param needs a --planner (with --planner none your own node has its own parameters)")
@@ -183,7 +183,6 @@ def finished_episodes(args, n_obstacles: int, speed: float) -> list[int]:
 
 def planner_params(args) -> dict:
     """--planner-param items as ROS parameters of the local-planner node."""
-    from arena_planners.base import parse_param_overrides
     return dict(parse_param_overrides(args.planner_param))
 
 

@@ -1,6 +1,8 @@
 """The event contract ``arena.event/1`` (the payload of /arena/events), without ROS.
 
 One JSON object per event: ``schema``, ``type`` and the keys of its type (ARCHITECTURE.md).
+Producers build every event with the builders below (``episode_start_event`` ...
+``suite_end_event``), so each type's keys and their order are written once.
 The codec checks every event it encodes or decodes here, and the evaluator core checks
 every event it consumes here, so producers and consumers agree on one contract. Extra
 keys are allowed (a producer may extend the contract); required keys must be present and
@@ -48,7 +50,7 @@ def _is_rows(v: Any, n: int) -> bool:
 
 
 def _is_seed(v: Any) -> bool:
-    """What arena_sim.simulation.seed_json writes: an integer, a list of integers (the entropy),
+    """What arena_sim.seeds.seed_json writes: an integer, a list of integers (the entropy),
     or a spawned SeedSequence ``{"entropy": ..., "spawn_key": [...]}``; or a string."""
     def entropy(e):
         return _is_count(e) or (isinstance(e, (list, tuple)) and all(_is_count(x) for x in e))
@@ -94,6 +96,40 @@ EVENT_KEYS: dict[str, dict[str, Rule]] = {
 OPTIONAL_KEYS: dict[str, dict[str, Rule]] = {
     "episode_end": {"collision_positions": Rule(lambda v: _is_rows(v, 2), "a list of [x, y] rows")},
 }
+
+
+# --- builders (one per type; the keys in the order above) ------------------------------------
+def episode_start_event(episode: int, scenario: str, seed, start, goal, stamp: int) -> dict:
+    """``seed``: as ``arena_sim.seeds.seed_json`` writes it; ``start`` (x, y, theta), ``goal`` (x, y)."""
+    return {"schema": EVENT_SCHEMA, "type": "episode_start", "episode": int(episode), "scenario": scenario,
+            "seed": seed, "start": [float(v) for v in start], "goal": [float(v) for v in goal], "stamp": int(stamp)}
+
+
+def collision_event(episode: int, stamp: int, with_: str, id_: int, position) -> dict:
+    """``with_``: wall (``id_`` -1) or obstacle (``id_`` its index); ``position``: the robot's (x, y)."""
+    return {"schema": EVENT_SCHEMA, "type": "collision", "episode": int(episode), "stamp": int(stamp),
+            "with": with_, "id": int(id_), "position": [float(v) for v in position]}
+
+
+def replan_event(episode: int, stamp: int, reason: str) -> dict:
+    """The ``replan`` event the waypoint side emits (the headless loop and the waypoint node)."""
+    return {"schema": EVENT_SCHEMA, "type": "replan", "episode": int(episode), "stamp": int(stamp),
+            "reason": reason}
+
+
+def episode_end_event(episode: int, stamp: int, reason: str, time_s: float, path_m: float, collisions: int,
+                      trajectory: list, collision_positions: list | None = None) -> dict:
+    """``trajectory``: [t_s, x, y, theta] rows; ``collision_positions`` ([x, y] rows) is optional."""
+    ev = {"schema": EVENT_SCHEMA, "type": "episode_end", "episode": int(episode), "stamp": int(stamp),
+          "reason": reason, "time_s": float(time_s), "path_m": float(path_m), "collisions": int(collisions),
+          "trajectory": trajectory}
+    if collision_positions is not None:
+        ev["collision_positions"] = collision_positions
+    return ev
+
+
+def suite_end_event(episodes: int, stamp: int) -> dict:
+    return {"schema": EVENT_SCHEMA, "type": "suite_end", "episodes": int(episodes), "stamp": int(stamp)}
 
 
 def validate_event(ev: Any) -> dict:

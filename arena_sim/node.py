@@ -9,7 +9,7 @@ Publishes /clock, /map (latched), /odom, /scan, /obstacles (PointCloud2), /goal_
 stamp is the core's integer-nanosecond sim time (it never uses ``use_sim_time`` itself).
 
 It runs a suite of ``episodes`` episodes; episode k uses the seed
-``SeedSequence([seed, cell_index, k])`` (arena_eval.seeds), as headless mode does. Then it
+``SeedSequence([seed, cell_index, k])`` (arena_sim.seeds), as headless mode does. Then it
 publishes ``suite_end``, waits until every event is acknowledged, and exits 0. Episodes in
 ``skip_episodes`` (those a resumed run finished before; the launcher's ``--resume`` passes
 them) are not simulated; the others keep their index and so their seed.
@@ -51,7 +51,9 @@ from std_srvs.srv import Trigger
 
 from arena_sim import codec
 from arena_sim.errors import ArenaError, ConfigError
+from arena_sim.events import suite_end_event
 from arena_sim.params import PARAMS_DIR, from_mapping, node_section, param
+from arena_sim.seeds import episode_seed
 from arena_sim.types import RobotParams
 
 NODE_NAME = "simulator"
@@ -146,7 +148,6 @@ class SimulatorNode(Node):
         self.cfg, sim_params = split_parameters(values, source)
         cfg = self.cfg
 
-        from arena_eval.seeds import episode_seed
         from arena_sim.scenario import resolve_scenario
         from arena_sim.simulation import Simulation
 
@@ -322,8 +323,7 @@ class SimulatorNode(Node):
         self._start_episode()
 
     def _end_suite(self) -> None:
-        self._publish_events([{"schema": codec.EVENT_SCHEMA, "type": "suite_end",
-                               "episodes": self.episodes_done, "stamp": self.sim.stamp}])
+        self._publish_events([suite_end_event(self.episodes_done, self.sim.stamp)])
         if self._suite_wall is None:  # every episode was skipped
             self._suite_wall, self._suite_cpu = time.monotonic(), time.process_time()
         wall = time.monotonic() - self._suite_wall

@@ -56,6 +56,25 @@ def parse_scalar(text: str) -> Any:
     return yaml.load(text, Loader=YamlLoader) if text.strip() else ""
 
 
+def parse_param_overrides(items: list[str], option: str = "--planner-param",
+                          where: str = "params/<planner>.yaml") -> tuple[tuple[str, object], ...]:
+    """``KEY=VALUE`` strings (a command line's) -> ((key, value), ...), values read as YAML scalars.
+
+    ConfigError for an item without ``=`` or key, or a value that is not YAML; whether the key
+    exists is checked by whoever loads the parameters (e.g. ``arena_planners.base.load_planner_params``).
+    """
+    out = []
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"{option} {item!r}: expected KEY=VALUE (a key of {where})")
+        try:
+            out.append((key.strip(), parse_scalar(value)))
+        except yaml.YAMLError:
+            raise ConfigError(f"{option} {item!r}: the value is not a YAML scalar") from None
+    return tuple(out)
+
+
 def node_section(path: str | Path, node_name: str) -> dict:
     """The ``ros__parameters`` mapping of ``node_name`` in a ROS 2 parameter file."""
     data = read_yaml(path, "parameter file")

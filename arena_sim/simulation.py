@@ -27,11 +27,12 @@ from numba import njit
 from arena_sim import obstacles as obstacles_mod
 from arena_sim.collisions import block_motion, contact_update, wall_clearance
 from arena_sim.episodes import draw_start_goal
-from arena_sim.events import EVENT_SCHEMA
+from arena_sim.events import collision_event, episode_end_event, episode_start_event
 from arena_sim.lidar import ANGLE_MIN, angle_increment, beam_table, scan_into
 from arena_sim.params import PARAMS_DIR, load_params, param
 from arena_sim.robot import clip_command, integrate, limits_array
 from arena_sim.scenario import Scenario
+from arena_sim.seeds import as_seed_sequence, child, seed_json
 from arena_sim.types import Observation, RobotParams
 from arena_sim.world import World
 
@@ -330,9 +331,9 @@ class BatchedSimulation:
         if world is None or scenario is None:
             raise ValueError(f"world {i} has no World/Scenario yet; pass world= and scenario=")
         ss = as_seed_sequence(seed)
-        rng_episode = np.random.default_rng(_child(ss, 0))
-        rng_obstacles = np.random.default_rng(_child(ss, 1))
-        self._rng_buf[i] = np.random.default_rng(_child(ss, 2))
+        rng_episode = np.random.default_rng(child(ss, 0))
+        rng_obstacles = np.random.default_rng(child(ss, 1))
+        self._rng_buf[i] = np.random.default_rng(child(ss, 2))
         start, goal = draw_start_goal(world, scenario, self.robot.radius, rng_episode)
         spawned = obstacles_mod.spawn(world, scenario, start, self.robot.radius, rng_obstacles,
                                       self.params.obstacle_start_clearance)
@@ -370,9 +371,7 @@ class BatchedSimulation:
         scan_into(self.scan[i], self._dstack[self._slot[i]], w.origin[0], w.origin[1], w.resolution,
                   start[0], start[1], start[2], self.robot.lidar_range_max, self._obs[i], k,
                   self._beam_cos, self._beam_sin, np.empty(self.beams))
-        event = {"schema": EVENT_SCHEMA, "type": "episode_start", "episode": int(episode), "scenario": scenario.name,
-                 "seed": seed_json(ss), "start": [float(v) for v in start], "goal": [float(v) for v in goal],
-                 "stamp": int(self.stamp[i])}
+        event = episode_start_event(episode, scenario.name, seed_json(ss), start, goal, self.stamp[i])
         return self.observation(i), [event]
 
     def _refill(self, i: int) -> None:
@@ -426,11 +425,9 @@ class BatchedSimulation:
         pos = [float(self.pose[i, 0]), float(self.pose[i, 1])]
         if self._n_new[i]:
             if self._new_wall[i]:
-                out.append({"schema": EVENT_SCHEMA, "type": "collision", "episode": ep, "stamp": stamp, "with": "wall",
-                            "id": -1, "position": pos})
+                out.append(collision_event(ep, stamp, "wall", -1, pos))
             for k in np.flatnonzero(self._new_obs[i]):
-                out.append({"schema": EVENT_SCHEMA, "type": "collision", "episode": ep, "stamp": stamp,
-                            "with": "obstacle", "id": int(k), "position": pos})
+                out.append(collision_event(ep, stamp, "obstacle", k, pos))
             self.collisions[i] += int(self._n_new[i])
             self._collision_positions[i].extend([pos] * int(self._n_new[i]))
         if self.status[i] != RUNNING:
@@ -442,10 +439,8 @@ class BatchedSimulation:
         self.running[i] = False
         n = int(self.steps[i])
         traj = self._traj[i, :n + 1].tolist() if self.params.record_trajectory else []
-        return {"schema": EVENT_SCHEMA, "type": "episode_end", "episode": int(self.episode[i]),
-                "stamp": int(self.stamp[i]), "reason": reason, "time_s": n * self.robot.control_dt,
-                "path_m": float(self.path_m[i]), "collisions": int(self.collisions[i]), "trajectory": traj,
-                "collision_positions": [list(p) for p in self._collision_positions[i]]}
+        return episode_end_event(self.episode[i], self.stamp[i], reason, n * self.robot.control_dt, self.path_m[i],
+                                 self.collisions[i], traj, [list(p) for p in self._collision_positions[i]])
 
     def end_world(self, i: int, reason: str) -> dict:
         """End world i's episode from outside (``stalled``, ``aborted``); returns episode_end."""
@@ -524,25 +519,3 @@ class Simulation:
 
     def wall_clearance(self) -> float:
         return self._b.wall_clearance(0)
-
-
-# --- seeds -----------------------------------------------------------------------------------
-def as_seed_sequence(seed) -> np.random.SeedSequence:
-    if isinstance(seed, np.random.SeedSequence):
-        return seed
-    if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0:
-        return np.random.SeedSequence(int(seed))
-    raise ValueError(f"seed must be an int >= 0 or a numpy SeedSequence, got {seed!r}")
-
-
-def _child(ss: np.random.SeedSequence, k: int) -> np.random.SeedSequence:
-    # Derived, not spawned: spawning would change ``ss`` and make a second reset differ.
-    return np.random.SeedSequence(entropy=ss.entropy, spawn_key=tuple(ss.spawn_key) + (k,))
-
-
-def seed_json(ss: np.random.SeedSequence):
-    ent = ss.entropy
-    ent = int(ent) if isinstance(ent, (int, np.integer)) else [int(v) for v in ent]
-    if ss.spawn_key:
-        return {"entropy": ent, "spawn_key": [int(v) for v in ss.spawn_key]}
-    return ent

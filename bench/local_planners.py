@@ -30,8 +30,9 @@ import numpy as np
 
 from arena_eval.episode import run_episode
 from arena_planners.astar import AStarParams, AStarPlanner
-from arena_planners.base import available, make_planner, parse_param_overrides
+from arena_planners.base import available, make_planner
 from arena_sim.errors import ArenaError
+from arena_sim.params import parse_param_overrides
 from arena_sim.scenario import resolve_scenario
 from arena_sim.simulation import SimParams, Simulation
 from arena_sim.types import RobotParams

@@ -165,7 +165,7 @@ def test_planner_param_evaluates_a_given_model_file(tmp_path):
 
 def test_planner_param_reaches_the_planner():
     from arena_eval.cell import CellRunner, CellSpec
-    from arena_planners.base import parse_param_overrides
+    from arena_sim.params import parse_param_overrides
 
     spec = CellSpec("drl", "empty", 1, 0.1, 1, planner_params=parse_param_overrides(["num_threads=2"]))
     assert CellRunner(spec).local_planner.params.num_threads == 2

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from arena_eval.metrics import EpisodeCollector, MalformedEvent, aggregate, is_success, parse_event
-from arena_eval.seeds import episode_seed
 from arena_sim.errors import ConfigError
 from arena_sim.events import EVENT_SCHEMA
+from arena_sim.seeds import episode_seed
 
 
 def start(ep, stamp=0):

@@ -144,8 +144,7 @@ def test_suite_with_resets_goal_before_observation_and_terminal_step_unanswered(
 def test_skipped_episodes_are_not_simulated_and_keep_the_seeds_of_their_indices(harness, tmp_path):
     """Resume: ``skip_episodes`` leaves those episodes out; the others keep the seed
     SeedSequence([seed, cell_index, k]) of their index k."""
-    from arena_eval.seeds import episode_seed
-    from arena_sim.simulation import seed_json
+    from arena_sim.seeds import episode_seed, seed_json
 
     peer = harness.add(Peer(harness.context, listen=("/odom", "/arena/events"), command=(0.3, 0.0)))
     sim = sim_node(harness, **base_params(tmp_path, episodes=3, seed=7, cell_index=2, skip_episodes=[0, 2]))
