@@ -28,8 +28,8 @@ from std_msgs.msg import String
 from arena_eval.metrics import EpisodeCollector
 from arena_eval.results import CellKey, ResultsWriter
 from arena_eval.tables import long_table
-from arena_planners.node import core_parameters, core_source, errors_named, node_params_file, run_node
 from arena_sim import codec
+from arena_sim.node_toolkit import core_parameters, core_source, errors_named, node_params_file, run_node
 from arena_sim.params import PARAMS_DIR, load_params, param
 
 NODE_NAME = "evaluator"

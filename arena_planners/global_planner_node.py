@@ -34,10 +34,10 @@ from rclpy.task import Future
 from std_srvs.srv import Trigger
 
 from arena_planners.astar import PARAMS_FILE, PARAMS_NODE, AStarParams, AStarPlanner
-from arena_planners.node import (core_parameters, core_source, errors_named, node_parameter, node_params_file,
-                                 params_source, run_node, step_subscription)
 from arena_sim import codec
 from arena_sim.errors import PlanningError
+from arena_sim.node_toolkit import (core_parameters, core_source, errors_named, node_parameter, node_params_file,
+                                    params_source, run_node, step_subscription)
 from arena_sim.params import load_params
 from arena_sim.types import ROBOT_PARAMS_FILE, Observation, RobotParams
 

@@ -21,176 +21,26 @@ simulator applies the latest command) works with the same code. ``~/reset``
 (std_srvs/Trigger) calls ``planner.reset()`` and forgets goal and buffers; observations that
 arrive before the next /goal_pose wait for it.
 
-The module also holds the few helpers the arena nodes share: parameter handling
-(``core_parameters``, ``node_parameter``, ``node_params_file``), per-step topics without
-default QoS event handlers, and ``run_node`` (EventsExecutor polling, signals, exit codes,
-clean shutdown).
+The helpers every arena node shares (parameters, per-step topics, ``run_node``) are in
+``arena_sim.node_toolkit``.
 """
 from __future__ import annotations
 
-import array
-import os
-import signal
 import sys
 from collections import OrderedDict
-from contextlib import contextmanager
-from pathlib import Path
-from typing import Any, Iterable
+from typing import Any
 
-import rclpy
-from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
 from arena_planners.base import make_planner, params_file
 from arena_sim import codec
-from arena_sim.errors import ArenaError, ConfigError
-from arena_sim.params import node_section, read_yaml
+from arena_sim.node_toolkit import (core_parameters, core_source, errors_named, node_parameter, node_params_file,
+                                    params_source, run_node, step_publisher, step_subscription)
 from arena_sim.types import ROBOT_PARAMS_FILE, RobotParams
 
 NODE_NAME = "local_planner"
-# Parameters rclpy declares itself; never passed to a core.
-ROS_PARAMS = ("use_sim_time", "start_type_description_service")
 MAX_PENDING = 64  # incomplete stamps kept (a lost message must not grow the buffer forever)
-
-
-# --- parameters shared by the arena nodes ----------------------------------------------
-def params_files(cli_args: Iterable[str] | None = None) -> list[str]:
-    """The ``--params-file`` paths given on the command line (process arguments, then ``cli_args``)."""
-    args = list(sys.argv) + list(cli_args or [])
-    return [args[i + 1] for i, a in enumerate(args[:-1]) if a == "--params-file"]
-
-
-def node_params_file(node_name: str, default: Path, cli_args: Iterable[str] | None = None) -> Path:
-    """The last ``--params-file`` with a section for ``node_name``, else ``default``.
-
-    The core's defaults come from that file and the node's parameters go on top, so a node
-    started with the file headless mode reads sees exactly what headless mode sees.
-    """
-    for f in reversed(params_files(cli_args)):
-        data = read_yaml(f, "parameter file")
-        if isinstance(data, dict) and node_name in data:
-            return Path(f)
-    return default
-
-
-def params_source(node_name: str, cli_args: Iterable[str] | None = None) -> str:
-    """How error messages name where a node's parameters came from."""
-    files = params_files(cli_args)
-    return files[-1] if files else f"{node_name} parameters"
-
-
-def core_source(path: Path, node_name: str, overrides: dict) -> str:
-    """How errors name a core's parameters: the file, plus the ``-p`` keys that differ from it
-    (rclpy hands the file's own keys over as parameters too)."""
-    try:
-        in_file = node_section(path, node_name) if Path(path).is_file() else {}
-    except ConfigError:
-        in_file = {}
-    extra = sorted(k for k, v in overrides.items() if k not in in_file or in_file[k] != v)
-    return str(path) + (f" with -p {', '.join(extra)}" if extra else "")
-
-
-@contextmanager
-def errors_named(path: Path, source: str):
-    """Re-raise a ConfigError that names ``path`` as naming ``source`` instead."""
-    try:
-        yield
-    except ConfigError as e:
-        msg = str(e)
-        raise ConfigError(source + msg[len(str(path)):] if msg.startswith(str(path)) else msg) from None
-
-
-def _plain(value: Any) -> Any:
-    # rclpy hands array parameters over as array.array; the dataclass loader wants lists.
-    return list(value) if isinstance(value, (array.array, tuple)) else value
-
-
-def node_parameter(node: Node, name: str, default: Any, source: str) -> Any:
-    """Declare (if not yet) and read a node-only parameter; ConfigError if its type is wrong."""
-    if not node.has_parameter(name):
-        node.declare_parameter(name, default)
-    value = _plain(node.get_parameter(name).value)
-    if value is None:
-        return default
-    ok = isinstance(value, type(default)) and not (isinstance(value, bool) and not isinstance(default, bool))
-    if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
-        value, ok = float(value), True
-    if not ok:
-        raise ConfigError(f"{source}: key '{name}' = {value!r} must be of type {type(default).__name__}")
-    return value
-
-
-def core_parameters(node: Node, node_keys: Iterable[str]) -> dict:
-    """The node's parameters that belong to its core: all but rclpy's own and ``node_keys``."""
-    skip = set(ROS_PARAMS) | set(node_keys)
-    return {name: _plain(p.value) for name, p in node.get_parameters_by_prefix("").items()
-            if name not in skip and not name.startswith("qos_overrides.")}
-
-
-# --- per-step topics --------------------------------------------------------------------
-def step_subscription(node: Node, topic: str, callback):
-    """Subscribe a per-step topic of the table (QoS from the codec) without rclpy's default QoS
-    event handlers: each handler is a waitable that every executor wake-up walks, about a
-    third of a message's executor cost here. Both ends use the codec's profiles, so the
-    incompatible-QoS warning they would give cannot fire; latched topics keep them."""
-    return node.create_subscription(codec.TOPICS[topic].msg_type, topic, callback, codec.qos_for(topic),
-                                    event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
-
-
-def step_publisher(node: Node, topic: str):
-    """Publisher of a per-step topic, without default QoS event handlers (see step_subscription)."""
-    return node.create_publisher(codec.TOPICS[topic].msg_type, topic, codec.qos_for(topic),
-                                 event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
-
-
-POLL_S = 0.1  # spin_once timeout: how soon a stop signal is seen when no message comes
-
-
-def run_node(make_node, argv: list[str] | None = None, executor: str = "events") -> int:
-    """Spin the node ``make_node()`` until SIGINT / SIGTERM; exit code 2 for an ArenaError at start.
-
-    ``executor``: ``events`` (rclpy's C++ EventsExecutor, 2-4x less executor time per lockstep
-    message than ``single``, the SingleThreadedExecutor). EventsExecutor.spin() never returns
-    in this rclpy and rclpy's signal handlers do not stop it, so the node installs its own
-    SIGINT/SIGTERM handlers (a signal only sets a flag, no KeyboardInterrupt inside a
-    callback, and it also overrides the SIGINT a non-interactive shell's child inherits as
-    ignored) and polls spin_once: a signal stops the node within ``POLL_S``.
-    """
-    stop: list[int] = []
-    for s in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(s, lambda signum, _frame: stop.append(signum))
-    # Fast DDS sends in the publishing thread (no sender-thread wake-up per message); read
-    # when rclpy initialises. The launcher sets it too; here for nodes started by hand.
-    os.environ.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
-    rclpy.init(args=sys.argv if argv is None else argv, signal_handler_options=SignalHandlerOptions.NO)
-    node = spinner = None
-    rc = 0
-    try:
-        node = make_node()
-        if executor == "events":
-            from rclpy.experimental import EventsExecutor
-            spinner = EventsExecutor()
-        else:
-            spinner = SingleThreadedExecutor()
-        spinner.add_node(node)
-        context = node.context
-        while not stop and context.ok():
-            spinner.spin_once(timeout_sec=POLL_S)
-    except ArenaError as e:
-        print(f"error: {e}", file=sys.stderr)
-        rc = 2
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if spinner is not None:
-            spinner.shutdown()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return rc
 
 
 # Each part is decoded once on arrival to reject a malformed one before it joins a step.

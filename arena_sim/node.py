@@ -36,22 +36,18 @@ Exit codes: 0 suite done, 1 stalled or a reset refused, 2 bad parameters (one li
 from __future__ import annotations
 
 import array
-import os
-import signal
 import sys
 import time
 from dataclasses import dataclass, fields
 
-import rclpy
 from rclpy.duration import Duration
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
 from arena_sim import codec
-from arena_sim.errors import ArenaError, ConfigError
+from arena_sim.errors import ConfigError
 from arena_sim.events import suite_end_event
+from arena_sim.node_toolkit import ROS_PARAMS, params_files, run_node
 from arena_sim.params import PARAMS_DIR, from_mapping, node_section, param
 from arena_sim.seeds import episode_seed
 from arena_sim.types import RobotParams
@@ -59,8 +55,6 @@ from arena_sim.types import RobotParams
 NODE_NAME = "simulator"
 NODE_PARAMS_FILE = PARAMS_DIR / "simulator_node.yaml"
 CORE_PARAMS_FILE = PARAMS_DIR / "simulator.yaml"
-ROS_PARAMS = ("use_sim_time", "start_type_description_service")
-PUBLICATION_MODE_ENV = "RMW_FASTRTPS_PUBLICATION_MODE"
 TICK_S = 0.05  # wall-clock period of the waiting / re-send / stall checks
 # Topics the simulator publishes every step (markers only while subscribed).
 STEP_TOPICS = ("/odom", "/scan", "/clock", "/obstacles")
@@ -100,10 +94,6 @@ class SimNodeParams:
                 raise ValueError(f"key 'skip_episodes' entry {k} must be an episode index in [0, {self.episodes})")
 
 
-def params_files(argv: list[str]) -> list[str]:
-    return [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--params-file"]
-
-
 def split_parameters(values: dict, source: str):
     """Node parameters -> (SimNodeParams, SimParams): each key goes to the dataclass that has it.
 
@@ -139,8 +129,7 @@ class SimulatorNode(Node):
             super().__init__(NODE_NAME, **node_kwargs)
         except ValueError as e:  # rclpy cannot type an empty list parameter
             raise ConfigError(f"simulator parameters: {e} (omit a key instead of giving it an empty list)") from None
-        argv = list(sys.argv if argv is None else argv) + list(node_kwargs.get("cli_args") or [])
-        source = ", ".join(params_files(argv)) or "simulator parameters"
+        source = ", ".join(params_files(node_kwargs.get("cli_args"), argv)) or "simulator parameters"
         values = {name: p.value for name, p in self.get_parameters_by_prefix("").items()}
         if values.get("use_sim_time"):
             raise ConfigError(f"{source}: key 'use_sim_time' must be false for the simulator (it publishes /clock "
@@ -409,51 +398,20 @@ class SimulatorNode(Node):
         return self._pubs["/arena/events"].wait_for_all_acked(Duration(seconds=timeout_s))
 
 
-def make_executor(kind: str, context=None):
-    """``events``: rclpy's C++ EventsExecutor (about twice the lockstep rate of ``single``)."""
-    if kind == "events":
-        from rclpy.experimental import EventsExecutor
-        return EventsExecutor(context=context)
-    return SingleThreadedExecutor(context=context)
+def _finish(node: SimulatorNode) -> int:
+    rc = 0
+    if node.error is not None:
+        print(f"error: {node.error}", file=sys.stderr)
+        rc = 1
+    if node.finished and not node.flush_events():
+        node.get_logger().warn("not every subscriber acknowledged the events within 10 s")
+    return rc
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv if argv is None else argv)
-    # Our own SIGINT/SIGTERM handlers (not rclpy's): a signal only sets a flag, so no
-    # KeyboardInterrupt lands inside a callback; the loop below ends within one spin.
-    stop: list[int] = []
-    for s in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(s, lambda signum, _frame: stop.append(signum))
-    # Fast DDS sends in the publishing thread instead of waking a sender thread: in lockstep
-    # this nearly halves the CPU per step (bench/lockstep.py). Read when rclpy initialises.
-    os.environ.setdefault(PUBLICATION_MODE_ENV, "SYNCHRONOUS")
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    node = executor = None
-    rc = 0
-    try:
-        node = SimulatorNode(argv)
-        executor = make_executor(node.cfg.executor)
-        executor.add_node(node)
-        # (EventsExecutor.spin() and spin_until_future_complete() never returned here: poll.)
-        while not node.finished and not stop:
-            executor.spin_once(timeout_sec=0.1)
-        if node.error is not None:
-            print(f"error: {node.error}", file=sys.stderr)
-            rc = 1
-        if node.finished and not node.flush_events():
-            node.get_logger().warn("not every subscriber acknowledged the events within 10 s")
-    except ArenaError as e:
-        print(f"error: {e}", file=sys.stderr)
-        rc = 2
-    except ExternalShutdownException:
-        pass
-    finally:
-        if executor is not None:
-            executor.shutdown()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return rc
+    return run_node(lambda: SimulatorNode(argv), argv, executor=lambda node: node.cfg.executor,
+                    done=lambda node: node.finished, finish=_finish)
 
 
 if __name__ == "__main__":

@@ -32,7 +32,7 @@ def commander() -> int:
     from rclpy.executors import ExternalShutdownException
 
     from arena_sim import codec
-    from arena_sim.node import make_executor
+    from arena_sim.node_toolkit import make_executor
 
     rclpy.init()
     node = rclpy.create_node("commander")
