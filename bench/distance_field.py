@@ -16,7 +16,7 @@ import time
 import numpy as np
 from scipy import ndimage
 
-from arena_planners.drl.worlds import WorldParams, random_world
+from arena_planners.training.worlds import WorldParams, random_world
 from arena_sim.distance_field import distance_transform
 from arena_sim.world import World
 

@@ -17,8 +17,8 @@ import numpy as np
 import torch
 
 from arena_planners.base import make_planner
-from arena_planners.drl.curriculum import Stage
-from arena_sim.env import ArenaVectorEnv
+from arena_planners.training.curriculum import Stage
+from arena_planners.training.env import ArenaVectorEnv
 
 
 def main() -> None:

@@ -25,11 +25,11 @@ import time
 import numpy as np
 import torch
 
-from arena_planners.drl.curriculum import Curriculum
 from arena_planners.drl.network import ActorCritic, NetworkConfig
 from arena_planners.drl.ppo import PPO
 from arena_planners.drl.train import DEFAULT_CONFIG, load_config
-from arena_sim.env import ArenaVectorEnv
+from arena_planners.training.curriculum import Curriculum
+from arena_planners.training.env import ArenaVectorEnv
 from arena_sim.types import RobotParams
 
 

@@ -5,13 +5,13 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from arena_planners.astar import AStarParams, AStarPlanner
-from arena_planners.drl.curriculum import Stage
 from arena_planners.drl.observation import observation_vector
 from arena_planners.drl.reward import TERMS, RewardParams
 from arena_planners.drl.subgoals import REASONS, BatchedWaypoints
-from arena_planners.drl.worlds import WorldParams, random_world
-from arena_sim import env as arena_env
-from arena_sim.env import ArenaEnv, ArenaVectorEnv, EnvParams
+from arena_planners.training import env as arena_env
+from arena_planners.training.curriculum import Stage
+from arena_planners.training.env import ArenaEnv, ArenaVectorEnv, EnvParams
+from arena_planners.training.worlds import WorldParams, random_world
 from arena_sim.errors import ConfigError, PlanningError
 from arena_sim.params import from_mapping
 from arena_sim.types import RobotParams

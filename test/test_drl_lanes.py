@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from arena_planners.drl.curriculum import Stage
-from arena_sim.env import ArenaWorlds, EnvParams
+from arena_planners.training.curriculum import Stage
+from arena_planners.training.env import ArenaWorlds, EnvParams
 from arena_sim.errors import ConfigError
 from arena_sim.obstacles import RANDOM, YOYO, route_clear
 from arena_sim.params import from_mapping

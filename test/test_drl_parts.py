@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 import torch
 
-from arena_planners.drl.curriculum import Curriculum, CurriculumParams
 from arena_planners.drl.network import ActorCritic, NetworkConfig, load_model, save_model
 from arena_planners.drl.observation import bin_starts, downsample_scan, observation_vector, subgoal_polar
 from arena_planners.drl.reward import RewardParams, reward_terms, total
+from arena_planners.training.curriculum import Curriculum, CurriculumParams
 from arena_sim.errors import ConfigError
 from arena_sim.params import from_mapping
 

@@ -54,7 +54,7 @@ def test_mpc_keep_out_circles_follow_the_radius():
 
 def test_drl_danger_zone_follows_the_radius():
     from arena_planners.drl.reward import RewardParams
-    from arena_sim.env import ArenaWorlds, EnvParams
+    from arena_planners.training.env import ArenaWorlds, EnvParams
 
     seen = set()
     for r in (SMALL, LARGE):

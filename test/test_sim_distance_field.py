@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from arena_planners.drl.worlds import WorldParams, corridor_world, random_world
+from arena_planners.training.worlds import WorldParams, corridor_world, random_world
 from arena_sim.distance_field import distance_transform, wall_clearance
 from arena_sim.world import World
 

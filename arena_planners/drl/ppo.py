@@ -9,7 +9,7 @@ sequences (``sequence_length = rollout_steps`` gives full truncated BPTT). Advan
 limit (truncation) bootstraps from the value of the final observation instead of counting as a
 terminal state. The paper's values are the defaults (params/drl_train.yaml, section ``ppo``).
 
-The environment is any vector env with the interface of ``arena_sim.env.ArenaVectorEnv``:
+The environment is any vector env with the interface of ``arena_planners.training.env.ArenaVectorEnv``:
 ``reset(seed) -> (obs (N, D), info)``, ``step(actions (N, 2) in [-1, 1]) -> (obs, reward,
 terminated, truncated, info)`` with same-step autoreset (``info["final_obs"]`` holds the last
 observation of the worlds that just finished).

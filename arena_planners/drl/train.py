@@ -29,11 +29,11 @@ import numpy as np
 import torch
 import yaml
 
-from arena_planners.drl.curriculum import Curriculum, CurriculumParams
 from arena_planners.drl.network import ActorCritic, NetworkConfig, load_model, model_dict, save_model
 from arena_planners.drl.ppo import PPO, PPOParams
 from arena_planners.drl.reward import RewardParams
-from arena_planners.drl.worlds import WorldParams
+from arena_planners.training.curriculum import Curriculum, CurriculumParams
+from arena_planners.training.worlds import WorldParams
 from arena_sim.errors import ArenaError, ConfigError
 from arena_sim.params import PARAMS_DIR, from_mapping, param, parse_scalar, read_yaml, to_mapping
 from arena_sim.types import RobotParams
@@ -65,7 +65,7 @@ SECTIONS = {"train": TrainParams, "ppo": PPOParams, "reward": RewardParams, "cur
 class TrainConfig:
     train: TrainParams
     ppo: PPOParams
-    env: "object"  # arena_sim.env.EnvParams
+    env: "object"  # arena_planners.training.env.EnvParams
     reward: RewardParams
     curriculum: CurriculumParams
     worlds: WorldParams
@@ -78,7 +78,7 @@ class TrainConfig:
 
 def default_config() -> TrainConfig:
     """Every section at its dataclass defaults."""
-    from arena_sim.env import EnvParams
+    from arena_planners.training.env import EnvParams
     return TrainConfig(**{name: cls() for name, cls in dict(SECTIONS, env=EnvParams).items()})
 
 
@@ -86,7 +86,7 @@ def load_config(path: str | Path, overrides: dict[str, dict] | None = None) -> T
     """Read a training config (ROS-style sections ``train``, ``ppo``, ``env``, ``reward``,
     ``curriculum``, ``worlds``; a missing section takes its defaults). ConfigError names the file,
     the section and the key on bad input."""
-    from arena_sim.env import EnvParams
+    from arena_planners.training.env import EnvParams
 
     sections = dict(SECTIONS, env=EnvParams)
     data = read_yaml(path, "training config")
@@ -261,7 +261,7 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress: bool = Tr
 
 
 def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, robot: RobotParams, init=None) -> dict:
-    from arena_sim.env import REASONS, ArenaVectorEnv
+    from arena_planners.training.env import REASONS, ArenaVectorEnv
 
     torch.set_num_threads(cfg.train.torch_threads)
     out = Path(out)

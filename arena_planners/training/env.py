@@ -12,12 +12,12 @@ Importing this module registers ``Arena-v0`` (``gymnasium.make("Arena-v0")`` for
   [-w_max, w_max] (2.7 rad/s) from params/robot.yaml.
 - Reward: the paper's terms, plus an optional time cost (arena_planners.drl.reward); each term's
   value is in ``info["reward_terms"]``.
-- Episodes: a random training world (arena_planners.drl.worlds: walls, doors, boxes, or with
+- Episodes: a random training world (arena_planners.training.worlds: walls, doors, boxes, or with
   ``worlds.corridor_probability`` a corridor with rooms; never the evaluation maps), a random
   start and goal in its free space (in a corridor world: rooms on opposite sides at the two ends),
   dynamic obstacles with random motion, ``lane_fraction`` of them on back-and-forth lanes (along
   the corridor in a corridor world); count, speed and boxes from the curriculum stage (drawn by
-  arena_sim.training_episodes).
+  arena_planners.training.episodes).
   ``terminated`` on goal and (training) collision, ``truncated`` at the time limit.
 - Subgoal: from the intermediate planner with A* global plans (as at deployment; batched in
   arena_planners.drl.subgoals), or the goal itself (``subgoal: goal``).
@@ -36,16 +36,17 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from arena_planners.astar import AStarParams, AStarPlanner
-from arena_planners.drl.curriculum import Stage
 from arena_planners.drl.observation import action_to_command, observation_vector
 from arena_planners.drl.reward import RewardParams, reward_terms, total
 from arena_planners.drl.subgoals import BatchedWaypoints
-from arena_planners.drl.worlds import Corridor, WorldParams
+from arena_planners.training.curriculum import Stage
+from arena_planners.training.episodes import EpisodeDrawer
+from arena_planners.training.worlds import Corridor, WorldParams
 from arena_sim.errors import PlanningError
 from arena_sim.params import param
 from arena_sim.scenario import Scenario
-from arena_sim.simulation import GOAL, REASONS as SIM_REASONS, TIMEOUT, BatchedSimulation, SimParams, as_seed_sequence
-from arena_sim.training_episodes import EpisodeDrawer
+from arena_sim.seeds import as_seed_sequence, child
+from arena_sim.simulation import GOAL, REASONS as SIM_REASONS, TIMEOUT, BatchedSimulation, SimParams
 from arena_sim.types import RobotParams
 from arena_waypoint.waypoint import WaypointParams
 
@@ -137,7 +138,7 @@ class ArenaWorlds:
 
     def reset_world(self, i: int) -> None:
         """Start the next episode of world i (a new random world every ``world_episodes`` episodes)."""
-        ss = np.random.SeedSequence(self.root.entropy, spawn_key=tuple(self.root.spawn_key) + (i, int(self.episode[i])))
+        ss = child(self.root, i, int(self.episode[i]))
         due = self._worlds[i] is None or self.world_age[i] >= self.env.world_episodes
         draw = self.drawer.draw(ss, self.stage, None if due else (self._worlds[i], self._corridors[i]))
         if draw.fresh:
@@ -145,7 +146,7 @@ class ArenaWorlds:
             self.world_age[i] = 0
         scenario = Scenario(name=f"training_stage_{self.stage.index}", start=tuple(draw.start), goal=tuple(draw.goal),
                             obstacles=draw.groups, source="<training>")
-        self.sim.reset_world(i, np.random.SeedSequence(ss.entropy, spawn_key=ss.spawn_key + (1,)), world=draw.world,
+        self.sim.reset_world(i, child(ss, 1), world=draw.world,
                              scenario=scenario, episode=int(self.episode[i]))
         self.waypoints.reset(i, draw.goal)
         self.episode_stage[i] = self.stage.index
@@ -284,4 +285,5 @@ def _stage(stage) -> Stage:
 
 
 if ENV_ID not in gymnasium.registry:
-    gymnasium.register(id=ENV_ID, entry_point="arena_sim.env:ArenaEnv", vector_entry_point="arena_sim.env:ArenaVectorEnv")
+    gymnasium.register(id=ENV_ID, entry_point="arena_planners.training.env:ArenaEnv",
+                       vector_entry_point="arena_planners.training.env:ArenaVectorEnv")

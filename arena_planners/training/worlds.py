@@ -9,7 +9,7 @@ the same grid shape) with a random number of interior walls and static boxes:
 With probability ``corridor_probability`` a world is instead a corridor world: a corridor across
 the whole world with rooms on both sides, each room with one door onto it (the layout of an office
 floor, drawn at random). The evaluation maps (office, empty) are never used for training. Dynamic
-obstacles are added by the environment (arena_sim/env.py), not here.
+obstacles are added by the environment (arena_planners/training/env.py), not here.
 """
 from __future__ import annotations
 

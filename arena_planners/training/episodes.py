@@ -2,7 +2,7 @@
 dynamic obstacles' groups, from the episode's seed and the curriculum stage.
 
 An episode depends on nothing but (seed, stage, the world it may reuse); ``EpisodeDrawer`` holds
-only parameters (arena_sim.env keeps the worlds' state).
+only parameters (arena_planners.training.env keeps the worlds' state).
 """
 from __future__ import annotations
 
@@ -10,12 +10,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from arena_planners.drl.curriculum import Stage
-from arena_planners.drl.worlds import Corridor, WorldParams, corridor_world, random_world
+from arena_planners.training.curriculum import Stage
+from arena_planners.training.worlds import Corridor, WorldParams, corridor_world, random_world
 from arena_sim.episodes import largest_component_cells
 from arena_sim.errors import ArenaError
 from arena_sim.obstacles import route_clear
 from arena_sim.scenario import ObstacleGroup
+from arena_sim.seeds import child
 from arena_sim.world import World
 
 
@@ -40,7 +41,7 @@ class EpisodeDrawer:
     def draw(self, ss: np.random.SeedSequence, stage: Stage, reuse=None) -> EpisodeDraw:
         """The episode of seed ``ss`` at ``stage``; ``reuse`` = (world, corridor) plays it on that
         world (a new one is drawn if it has no start-goal pair at the set distance)."""
-        rng = np.random.default_rng(np.random.SeedSequence(ss.entropy, spawn_key=ss.spawn_key + (0,)))
+        rng = np.random.default_rng(child(ss, 0))
         current, fresh = reuse, False
         for _attempt in range(20):
             if current is None:
