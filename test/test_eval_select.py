@@ -3,9 +3,9 @@ import csv
 
 import torch
 
+from arena_eval.select import COLUMNS, main
 from arena_planners.drl.network import ActorCritic, NetworkConfig, save_model
 from arena_planners.drl.planner import DEFAULT_MODEL
-from arena_planners.drl.select import COLUMNS, main
 
 
 def _rows(path):

@@ -1,6 +1,6 @@
 """Choose among DRL model files (training snapshots): each on the same headless cell and seeds.
 
-    python -m arena_planners.drl.select runs/NAME/snapshots/*.pt --map office --obstacles 10 \
+    python -m arena_eval.select runs/NAME/snapshots/*.pt --map office --obstacles 10 \
         --speed 0.2 --episodes 40 --seed 1 --seed 2 --cell-index 4 --out runs/NAME/select.csv
 
 A policy's success can move by tens of points between checkpoints a few hundred updates apart,
@@ -83,7 +83,7 @@ def ranking(rows: list[dict]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = cli.Parser(prog="python -m arena_planners.drl.select", description=__doc__.splitlines()[0])
+    p = cli.Parser(prog="python -m arena_eval.select", description=__doc__.splitlines()[0])
     p.add_argument("models", nargs="+", help="model files (model.pt, snapshots/model_*.pt, checkpoints)")
     p.add_argument("--map", default="office", help="shipped map name or map_server YAML (default office)")
     p.add_argument("--obstacles", type=int, default=10)
