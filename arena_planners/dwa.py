@@ -29,7 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from arena_planners.base import LocalPlanner, register
+from arena_planners.geometry import project_on_polyline, resample_polyline, scan_points_robot, to_robot_frame
 from arena_sim.params import param
+from arena_sim.robot import command_window, limits_array
 from arena_sim.types import Observation
 
 PLAN_SPACING = 0.1  # [m] resolution of the local plan for the path and goal costs
@@ -52,15 +54,6 @@ class DWAParams:
     weight_path: float = param(0.6, 0.0, 100.0, help="weight of the distance from the local plan")
     weight_clearance: float = param(3.0, 0.0, 100.0, help="weight of the obstacle clearance cost")
     weight_speed: float = param(0.2, 0.0, 100.0, help="weight of the speed cost (prefer arcs that cover ground fast)")
-
-
-def dynamic_window(v0: float, w0: float, robot, dt: float) -> tuple[float, float, float, float]:
-    """(v_lo, v_hi, w_lo, w_hi): velocities reachable within ``dt`` from (v0, w0), inside the limits."""
-    v_lo = float(np.clip(v0 - robot.acc_v * dt, robot.v_min, robot.v_max))
-    v_hi = float(np.clip(v0 + robot.acc_v * dt, robot.v_min, robot.v_max))
-    w_lo = float(np.clip(w0 - robot.acc_w * dt, -robot.w_max, robot.w_max))
-    w_hi = float(np.clip(w0 + robot.acc_w * dt, -robot.w_max, robot.w_max))
-    return v_lo, v_hi, w_lo, w_hi
 
 
 def _samples(lo: float, hi: float, n: int) -> np.ndarray:
@@ -151,49 +144,6 @@ def thin_points(pts: np.ndarray, cell: float) -> np.ndarray:
     return pts[np.sort(first)]
 
 
-def project_on_polyline(p: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distance [m] of points p (S, 2) to the polyline ``line`` (N, 2), and the arc length [m]
-    along the polyline of each point's nearest foot."""
-    if len(line) == 1:
-        return np.linalg.norm(p - line[0], axis=1), np.zeros(len(p))
-    a, e = line[:-1], np.diff(line, axis=0)
-    ee = np.maximum((e * e).sum(1), 1e-12)
-    s = np.clip(((p[:, None, :] - a[None]) * e[None]).sum(2) / ee[None], 0.0, 1.0)
-    foot = a[None] + s[..., None] * e[None]
-    d2 = ((p[:, None, :] - foot) ** 2).sum(2)
-    seg = np.argmin(d2, axis=1)
-    rows = np.arange(len(p))
-    start = np.concatenate([[0.0], np.cumsum(np.sqrt(ee))])[:-1]
-    return np.sqrt(d2[rows, seg]), start[seg] + s[rows, seg] * np.sqrt(ee[seg])
-
-
-def resample_polyline(line: np.ndarray, spacing: float) -> np.ndarray:
-    """Points every ``spacing`` metres along ``line`` (N, 2), both ends kept."""
-    line = np.asarray(line, float).reshape(-1, 2)
-    if len(line) < 2:
-        return line
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(line, axis=0), axis=1))])
-    if s[-1] <= spacing:
-        return line[[0, -1]]
-    q = np.linspace(0.0, s[-1], int(np.ceil(s[-1] / spacing)) + 1)
-    return np.stack([np.interp(q, s, line[:, 0]), np.interp(q, s, line[:, 1])], axis=1)
-
-
-def to_robot_frame(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
-    """Map-frame points (..., 2) -> robot frame (x forward, y left)."""
-    c, s = np.cos(pose[2]), np.sin(pose[2])
-    d = np.asarray(xy, float) - pose[:2]
-    return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
-
-
-def scan_points_robot(obs: Observation) -> np.ndarray:
-    """Finite scan hits in the robot frame (M, 2)."""
-    r = obs.scan.astype(np.float64)
-    ang = obs.angle_min + obs.angle_increment * np.arange(r.size)
-    ok = np.isfinite(r) & (r <= obs.range_max) & (r >= obs.range_min)
-    return np.stack([r[ok] * np.cos(ang[ok]), r[ok] * np.sin(ang[ok])], axis=1)
-
-
 @register("dwa")
 class DWAPlanner(LocalPlanner):
     """Sampling-based DWA; see the module docstring. Commands stay inside the dynamic window."""
@@ -208,12 +158,12 @@ class DWAPlanner(LocalPlanner):
 
     def __init__(self, robot, params=None):
         super().__init__(robot, params)
+        self._lim = limits_array(robot)
         self._reach = max(robot.v_max * self.params.sim_time, 1e-3)
 
     def compute(self, obs: Observation) -> tuple[float, float]:
         p, robot = self.params, self.robot
-        v_lo, v_hi, w_lo, w_hi = dynamic_window(float(obs.velocity[0]), float(obs.velocity[1]), robot,
-                                                robot.control_dt)
+        v_lo, v_hi, w_lo, w_hi = command_window(float(obs.velocity[0]), float(obs.velocity[1]), self._lim)
         vs, ws = _samples(v_lo, v_hi, p.v_samples), _samples(w_lo, w_hi, p.w_samples)
         v, w = (a.ravel() for a in np.meshgrid(vs, ws, indexing="ij"))
         x, y, th = arc_ends(v, w, p.sim_time)

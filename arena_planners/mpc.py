@@ -35,8 +35,9 @@ import casadi as ca
 import numpy as np
 
 from arena_planners.base import LocalPlanner, register
-from arena_planners.dwa import project_on_polyline, resample_polyline
+from arena_planners.geometry import project_on_polyline, resample_polyline
 from arena_sim.params import param
+from arena_sim.robot import clip_command, limits_array
 from arena_sim.types import Observation
 
 FAR = 1e3  # [m] where unused obstacle slots sit (they are also switched off)
@@ -122,6 +123,7 @@ class MPCPlanner(LocalPlanner):
 
     def __init__(self, robot, params=None):
         super().__init__(robot, params)
+        self._lim = limits_array(robot)
         self._solve = self._build(self.params.mu_init)
         # From standing still (after a reset or a failure) the guess is far from the solution:
         # with the warm start's small barrier, a start 2 cm from a wall took over 100 iterations.
@@ -246,11 +248,9 @@ class MPCPlanner(LocalPlanner):
         return z, u
 
     def _clip(self, v: float, w: float, v0: float, w0: float) -> tuple[float, float]:
-        """Into the limits and the acceleration window (the solver meets them up to its tolerance)."""
-        r, dt = self.robot, self.robot.control_dt
-        v = min(max(v, v0 - r.acc_v * dt, r.v_min), v0 + r.acc_v * dt, r.v_max)
-        w = min(max(w, w0 - r.acc_w * dt, -r.w_max), w0 + r.acc_w * dt, r.w_max)
-        return float(np.clip(v, r.v_min, r.v_max)), float(np.clip(w, -r.w_max, r.w_max))
+        """Into the limits and the acceleration window of (v0, w0) (the solver meets them up to its tolerance), by the
+        simulator's own rule (arena_sim.robot.clip_command)."""
+        return clip_command(v, w, v0, w0, self._lim)
 
     def _brake(self, v0: float, w0: float) -> tuple[float, float]:
         """Safe command: slow down and stop turning as fast as the window allows."""

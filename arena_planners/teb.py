@@ -33,8 +33,9 @@ import casadi as ca
 import numpy as np
 
 from arena_planners.base import LocalPlanner, register
-from arena_planners.dwa import resample_polyline
+from arena_planners.geometry import resample_polyline
 from arena_sim.params import param
+from arena_sim.robot import clip_command, limits_array
 from arena_sim.types import Observation
 
 FAR = 1e3  # [m] where unused obstacle slots sit (their penalty is zero there)
@@ -99,6 +100,7 @@ class TEBPlanner(LocalPlanner):
 
     def __init__(self, robot, params=None):
         super().__init__(robot, params)
+        self._lim = limits_array(robot)
         self._functions: dict[int, ca.Function] = {}
         self.residuals: dict[int, ca.Function] = {}
         self.reset()
@@ -342,8 +344,6 @@ class TEBPlanner(LocalPlanner):
         return self._clip(v, w, v0, w0)
 
     def _clip(self, v: float, w: float, v0: float, w0: float) -> tuple[float, float]:
-        """Into the limits and the acceleration window (penalties only approximate them)."""
-        r, dt = self.robot, self.robot.control_dt
-        v = min(max(v, v0 - r.acc_v * dt, r.v_min), v0 + r.acc_v * dt, r.v_max)
-        w = min(max(w, w0 - r.acc_w * dt, -r.w_max), w0 + r.acc_w * dt, r.w_max)
-        return float(np.clip(v, r.v_min, r.v_max)), float(np.clip(w, -r.w_max, r.w_max))
+        """Into the limits and the acceleration window of (v0, w0) (penalties only approximate them), by the
+        simulator's own rule (arena_sim.robot.clip_command)."""
+        return clip_command(v, w, v0, w0, self._lim)

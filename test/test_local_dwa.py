@@ -7,6 +7,7 @@ import pytest
 from arena_planners import dwa
 from arena_planners.base import load_planner_params, make_planner
 from arena_sim.errors import ConfigError
+from arena_sim.robot import clip_command, command_window, limits_array
 from arena_sim.types import RobotParams
 
 
@@ -42,13 +43,16 @@ def test_arc_geometry_matches_dense_sampling():
 
 
 def test_dynamic_window_is_the_reachable_set_inside_the_limits():
-    robot = RobotParams()
-    v_lo, v_hi, w_lo, w_hi = dwa.dynamic_window(0.1, -2.6, robot, 0.1)
+    lim = limits_array(RobotParams())  # control_dt 0.1 s
+    v_lo, v_hi, w_lo, w_hi = command_window(0.1, -2.6, lim)
     assert (v_lo, v_hi) == pytest.approx((0.0, 0.3))
     assert (w_lo, w_hi) == pytest.approx((-2.7, -2.28))
     # A current velocity beyond the limits still gives a window inside them.
-    v_lo, v_hi, _, _ = dwa.dynamic_window(0.9, 0.0, robot, 0.1)
+    v_lo, v_hi, _, _ = command_window(0.9, 0.0, lim)
     assert v_lo == v_hi == pytest.approx(0.3)
+    # The simulator and the planners clip a command into this window.
+    assert clip_command(1.0, -5.0, 0.1, -2.6, lim) == (0.3, -2.7)
+    assert clip_command(float("nan"), 0.0, 0.1, 0.0, lim) == (0.0, 0.0)
 
 
 def test_turns_towards_the_plan_when_blocked_ahead():
