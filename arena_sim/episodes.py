@@ -4,17 +4,17 @@ Free space for the robot is the set of cells whose distance-field value is at le
 robot radius plus one cell (so the true clearance of a cell centre is >= the radius).
 Random starts and goals come from one connected component of it (the largest) and lie at
 least ``min_path_distance`` apart *along the path* (geodesic distance on the 8-connected
-grid, Dijkstra), not merely in a straight line. Masks and labels are cached per World.
+grid, Dijkstra), not merely in a straight line. Masks, labels and graphs are cached per World.
 """
 from __future__ import annotations
 
-import heapq
 import math
 import weakref
 
 import numpy as np
-from numba import njit
 from scipy import ndimage
+from scipy.sparse import csr_array
+from scipy.sparse.csgraph import dijkstra
 
 from arena_sim.errors import ScenarioError
 from arena_sim.world import World
@@ -67,40 +67,49 @@ def largest_component_cells(world: World, radius: float) -> np.ndarray:
     return _cached(world, ("largest_cells", radius), make)
 
 
-@njit(cache=True)
-def _dijkstra(free, sy, sx, res):
-    h, w = free.shape
-    dist = np.full((h, w), np.inf)
-    dist[sy, sx] = 0.0
-    heap = [(0.0, sy, sx)]
-    diag = res * math.sqrt(2.0)
-    while len(heap) > 0:
-        d, y, x = heapq.heappop(heap)
-        if d > dist[y, x]:
-            continue
-        for dy in range(-1, 2):
-            for dx in range(-1, 2):
-                if dx == 0 and dy == 0:
-                    continue
-                ny = y + dy
-                nx = x + dx
-                if ny < 0 or nx < 0 or ny >= h or nx >= w or not free[ny, nx]:
-                    continue
-                if dx != 0 and dy != 0 and not (free[y, nx] and free[ny, x]):
-                    continue  # no corner cutting
-                nd = d + (diag if dx != 0 and dy != 0 else res)
-                if nd < dist[ny, nx]:
-                    dist[ny, nx] = nd
-                    heapq.heappush(heap, (nd, ny, nx))
-    return dist
+# The 8 grid steps; a diagonal one needs both cells beside it free (no corner cutting).
+_STEPS = tuple((dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx)
+
+
+def _free_graph(mask: np.ndarray, res: float):
+    """The 8-connected graph of the ``mask`` cells as a CSR matrix (edge weights: ``res``
+    straight, ``res * sqrt(2)`` diagonal), and the (H, W) node index of each cell (-1: none)."""
+    h, w = mask.shape
+    pad = np.zeros((h + 2, w + 2), dtype=bool)  # a border of walls: no bounds checks
+    pad[1:-1, 1:-1] = mask
+    node = np.full(pad.shape, -1, dtype=np.int32)
+    ys, xs = np.nonzero(pad)
+    node[ys, xs] = np.arange(len(ys), dtype=np.int32)
+    neighbours = np.empty((len(ys), len(_STEPS)), dtype=np.int32)
+    weights = np.empty(len(_STEPS))
+    for k, (dy, dx) in enumerate(_STEPS):
+        nb = node[ys + dy, xs + dx]
+        if dy and dx:
+            nb = np.where(pad[ys, xs + dx] & pad[ys + dy, xs], nb, -1)
+        neighbours[:, k] = nb
+        weights[k] = res * math.sqrt(2.0) if dy and dx else res
+    ok = neighbours >= 0
+    indptr = np.concatenate([[0], np.cumsum(ok.sum(axis=1))])
+    graph = csr_array((np.broadcast_to(weights, ok.shape)[ok], neighbours[ok], indptr), shape=(len(ys), len(ys)))
+    return graph, node[1:-1, 1:-1]
 
 
 def geodesic_distance(world: World, mask: np.ndarray, xy) -> np.ndarray:
-    """(H, W) path length [m] from point ``xy`` through ``mask`` cells (inf where unreachable)."""
+    """(H, W) path length [m] from point ``xy`` through ``mask`` cells (inf where unreachable):
+    Dijkstra (scipy.sparse.csgraph) on the 8-connected graph of the mask's cells, without
+    corner cutting. The graph is cached per world and mask."""
     ix, iy = (int(v) for v in world.world_to_cell(np.asarray(xy, dtype=float)))
     if not (0 <= ix < mask.shape[1] and 0 <= iy < mask.shape[0]) or not mask[iy, ix]:
         ix, iy = (int(v) for v in world.world_to_cell(world.nearest_free(xy, mask)))
-    return _dijkstra(np.ascontiguousarray(mask), iy, ix, float(world.resolution))
+    mask = np.asarray(mask, dtype=bool)
+    graph, node = _cached(world, ("graph", mask.shape, np.packbits(mask).tobytes()),
+                          lambda: _free_graph(mask, float(world.resolution)))
+    source = int(node[iy, ix])
+    if source < 0:  # nearest_free returns a mask cell's centre: cannot happen
+        raise ValueError(f"geodesic_distance: start cell ({ix}, {iy}) is not in the mask")
+    dist = np.full(mask.shape, np.inf)
+    dist[mask] = dijkstra(graph, directed=True, indices=source)
+    return dist
 
 
 def draw_start_goal(world: World, scenario, radius: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:

@@ -22,6 +22,55 @@ def office():
     return World.from_name_or_path("office")
 
 
+def _reference_dijkstra(mask, sy, sx, res):
+    """Textbook Dijkstra on the 8-connected grid without corner cutting (the hand-written search
+    geodesic_distance replaced by scipy.sparse.csgraph)."""
+    import heapq
+    h, w = mask.shape
+    dist = np.full((h, w), np.inf)
+    dist[sy, sx] = 0.0
+    heap = [(0.0, sy, sx)]
+    while heap:
+        d, y, x = heapq.heappop(heap)
+        if d > dist[y, x]:
+            continue
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                ny, nx = y + dy, x + dx
+                if (dy, dx) == (0, 0) or not (0 <= ny < h and 0 <= nx < w) or not mask[ny, nx]:
+                    continue
+                if dy and dx and not (mask[y, nx] and mask[ny, x]):
+                    continue
+                nd = d + (res * math.sqrt(2.0) if dy and dx else res)
+                if nd < dist[ny, nx]:
+                    dist[ny, nx] = nd
+                    heapq.heappush(heap, (nd, ny, nx))
+    return dist
+
+
+def test_geodesic_distance_is_dijkstra_on_the_free_cells_bit_for_bit():
+    """Random masks (speckle and boxes, several resolutions): the same distances, to the last bit,
+    so start/goal draws (a path-distance threshold) do not move."""
+    rng = np.random.default_rng(12)
+    for trial in range(60):
+        h, w = (int(v) for v in rng.integers(2, 40, size=2))
+        if trial % 2:
+            mask = rng.random((h, w)) > rng.uniform(0.0, 0.6)
+        else:
+            mask = np.ones((h, w), dtype=bool)
+            for _ in range(int(rng.integers(0, 8))):
+                y0, x0 = int(rng.integers(0, h)), int(rng.integers(0, w))
+                mask[y0:y0 + int(rng.integers(1, 8)), x0:x0 + int(rng.integers(1, 8))] = False
+        cells = np.argwhere(mask)
+        if len(cells) == 0:
+            continue
+        res = float(rng.choice([0.025, 0.05, 0.07, 0.1]))
+        world = World(occupied=np.zeros((h, w), dtype=bool), resolution=res, origin=(-1.0, 2.0), name="t", source="")
+        sy, sx = (int(v) for v in cells[rng.integers(len(cells))])
+        d = geodesic_distance(world, mask, world.cell_to_world(np.array([sx, sy])))
+        assert np.array_equal(d, _reference_dijkstra(mask, sy, sx, res)), trial
+
+
 @pytest.mark.parametrize("map_name,n", [("office", 5), ("office", 10), ("office", 20),
                                         ("empty", 5), ("empty", 10), ("empty", 20)])
 def test_shipped_scenarios_load_with_long_fixed_paths(map_name, n):
