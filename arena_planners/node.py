@@ -28,15 +28,14 @@ from __future__ import annotations
 
 import sys
 from collections import OrderedDict
-from typing import Any
 
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from arena_planners.base import make_planner, params_file
 from arena_sim import codec
-from arena_sim.node_toolkit import (core_parameters, core_source, errors_named, node_parameter, node_params_file,
-                                    params_source, run_node, step_publisher, step_subscription)
+from arena_sim.node_toolkit import (LockstepAnswers, core_parameters, core_source, errors_named, node_parameter,
+                                    node_params_file, params_source, run_node, step_publisher, step_subscription)
 from arena_sim.types import ROBOT_PARAMS_FILE, RobotParams
 
 NODE_NAME = "local_planner"
@@ -64,7 +63,7 @@ class LocalPlannerNode(Node):
         source = params_source(NODE_NAME, node_kwargs.get("cli_args"))
         name = node_parameter(self, "planner", "dwa", source)
         robot_path = node_parameter(self, "robot_params", str(ROBOT_PARAMS_FILE), source)
-        self._cache_size = max(1, node_parameter(self, "answer_cache", 8, source))
+        self._book = LockstepAnswers(node_parameter(self, "answer_cache", 8, source))
         robot = RobotParams.load(robot_path)
         # Defaults from params/<planner>.yaml (or the file the node was started with), then
         # the node's parameters on top: the planner sees what headless mode reads.
@@ -76,11 +75,7 @@ class LocalPlannerNode(Node):
             ("obstacles",) if self.planner.needs_obstacles else ())
 
         self._goal = None  # the latest /goal_pose message since the last reset
-        self._goal_stamp = 0
-        self._floor = -1  # stamps <= floor are stale (answered, or from before the reset)
-        self._newest = -1  # newest stamp seen
         self._pending: OrderedDict[int, dict] = OrderedDict()  # stamp -> {topic key: msg}
-        self._answers: OrderedDict[int, Any] = OrderedDict()  # stamp -> TwistStamped sent
         self.answered = self.resent = self.dropped = 0
 
         self._cmd_pub = step_publisher(self, "/cmd_vel")
@@ -102,16 +97,16 @@ class LocalPlannerNode(Node):
         except codec.MessageError as e:
             self._reject(f"{key}: {e}")
             return
-        cached = self._answers.get(stamp)
+        cached = self._book.cached(stamp)  # a TwistStamped sent
         if cached is not None:
             if key == "odom":  # the simulator re-sent step t_k: one re-send per re-sent step
                 self._cmd_pub.publish(cached)
                 self.resent += 1
             return
-        if stamp <= self._floor or stamp < self._goal_stamp:
+        if self._book.stale(stamp):
             self.dropped += 1
             return
-        self._newest = max(self._newest, stamp)
+        self._book.seen(stamp)
         slot = self._pending.get(stamp)
         if slot is None:
             slot = self._pending[stamp] = {}
@@ -127,7 +122,7 @@ class LocalPlannerNode(Node):
         except codec.MessageError as e:
             self._reject(f"goal_pose: {e}")
             return
-        self._goal, self._goal_stamp = msg, stamp
+        self._goal, self._book.goal_stamp = msg, stamp
         for s in [s for s in self._pending if s < stamp]:  # a goal applies from its stamp on
             del self._pending[s]
         for s in sorted(self._pending):
@@ -135,12 +130,9 @@ class LocalPlannerNode(Node):
 
     def _on_reset(self, request, response):
         self.planner.reset()
-        self._goal, self._goal_stamp = None, 0
-        # Whatever arrives later stamped up to the newest stamp seen belongs to the old episode
-        # (a new episode's stamps continue after the last one).
-        self._floor = max(self._floor, self._newest)
+        self._goal = None
+        self._book.reset()
         self._pending.clear()
-        self._answers.clear()
         response.success = True
         response.message = f"{self.planner.name} reset"
         return response
@@ -161,10 +153,7 @@ class LocalPlannerNode(Node):
         cmd = codec.encode_command(v, w, stamp)
         self._cmd_pub.publish(cmd)
         self.answered += 1
-        self._answers[stamp] = cmd
-        while len(self._answers) > self._cache_size:
-            self._answers.popitem(last=False)
-        self._floor = max(self._floor, stamp)
+        self._book.answered(stamp, cmd)
         for s in [s for s in self._pending if s < stamp]:  # real time: older steps are moot now
             del self._pending[s]
 

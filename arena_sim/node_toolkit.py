@@ -7,6 +7,7 @@ of the simulator or above it).
   ``errors_named`` (error messages that name where a value came from);
 - per-step topics without rclpy's default QoS event handlers (``step_subscription``,
   ``step_publisher``);
+- ``LockstepAnswers``: the bookkeeping of a node that answers each lockstep stamp once;
 - ``run_node``: EventsExecutor polling, SIGINT/SIGTERM, exit codes and a clean shutdown.
 """
 from __future__ import annotations
@@ -15,6 +16,7 @@ import array
 import os
 import signal
 import sys
+from collections import OrderedDict
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterable
@@ -123,6 +125,50 @@ def step_publisher(node: Node, topic: str):
     """Publisher of a per-step topic, without default QoS event handlers (see step_subscription)."""
     return node.create_publisher(codec.TOPICS[topic].msg_type, topic, codec.qos_for(topic),
                                  event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+
+# --- lockstep answers -------------------------------------------------------------------
+class LockstepAnswers:
+    """What a node that answers each lockstep stamp once keeps (ARCHITECTURE.md, "Time and
+    lockstep"): the answers it sent, for a duplicate of their stamp; the stale cut-off (stamps up
+    to ``floor`` are answered, or belong to an episode before the last reset); the newest stamp
+    seen; and the stamp the current goal applies from.
+
+    Per incoming stamp: ``cached(stamp)`` (re-send it), else skip it if ``stale(stamp)``, else
+    ``seen(stamp)``; once answered, ``answered(stamp, answer)``. ``reset()`` at an episode reset.
+    """
+
+    def __init__(self, cache_size: int):
+        self.cache_size = max(1, int(cache_size))
+        self.floor = -1  # stamps <= floor are stale
+        self.newest = -1  # newest stamp seen
+        self.goal_stamp = 0  # the current goal applies from this stamp on
+        self._sent: OrderedDict[int, Any] = OrderedDict()  # stamp -> answer, the newest cache_size
+
+    def cached(self, stamp: int) -> Any:
+        """The answer sent for ``stamp`` (None if none is kept)."""
+        return self._sent.get(stamp)
+
+    def stale(self, stamp: int) -> bool:
+        """Answered already, from before the last reset, or older than the current goal."""
+        return stamp <= self.floor or stamp < self.goal_stamp
+
+    def seen(self, stamp: int) -> None:
+        self.newest = max(self.newest, stamp)
+
+    def answered(self, stamp: int, answer: Any) -> None:
+        """Keep ``answer`` for duplicates of ``stamp``; every stamp up to it is stale from now on."""
+        self._sent[stamp] = answer
+        while len(self._sent) > self.cache_size:
+            self._sent.popitem(last=False)
+        self.floor = max(self.floor, stamp)
+
+    def reset(self) -> None:
+        """A new episode: whatever arrives later stamped up to the newest stamp seen belongs to
+        the old one (a new episode's stamps continue after the last one); no goal yet."""
+        self.floor = max(self.floor, self.newest)
+        self._sent.clear()
+        self.goal_stamp = 0
 
 
 POLL_S = 0.1  # spin_once timeout: how soon a stop signal is seen when no message comes

@@ -33,7 +33,6 @@ seconds after which an unanswered GetPlan is sent again) and ``answer_cache``.
 from __future__ import annotations
 
 import sys
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,8 +45,8 @@ from std_srvs.srv import Trigger
 from arena_sim import codec
 from arena_sim.errors import PlanningError
 from arena_sim.events import replan_event
-from arena_sim.node_toolkit import (core_parameters, core_source, errors_named, node_parameter, node_params_file,
-                                    params_source, run_node, step_publisher, step_subscription)
+from arena_sim.node_toolkit import (LockstepAnswers, core_parameters, core_source, errors_named, node_parameter,
+                                    node_params_file, params_source, run_node, step_publisher, step_subscription)
 from arena_sim.params import load_params
 from arena_waypoint.waypoint import PARAMS_FILE, PARAMS_NODE, WaypointGenerator, WaypointParams
 
@@ -77,7 +76,7 @@ class WaypointNode(Node):
         cli_args = node_kwargs.get("cli_args")
         source = params_source(NODE_NAME, cli_args)
         self._retry_ns = int(node_parameter(self, "plan_retry_s", 1.0, source) * 1e9)
-        self._cache_size = max(1, node_parameter(self, "answer_cache", 8, source))
+        self._book = LockstepAnswers(node_parameter(self, "answer_cache", 8, source))
         path = node_params_file(NODE_NAME, PARAMS_FILE, cli_args)
         overrides = core_parameters(self, self.NODE_KEYS)
         with errors_named(path, core_source(path, NODE_NAME, overrides)):
@@ -85,13 +84,9 @@ class WaypointNode(Node):
         self.wg = WaypointGenerator(params)
 
         self._goal: np.ndarray | None = None
-        self._goal_stamp = 0
-        self._floor = -1  # stamps <= floor are answered or belong to an earlier episode
-        self._newest = -1
         self._waiting: tuple[int, np.ndarray] | None = None  # the newest unanswered observation
         self._inflight: _PlanRequest | None = None
         self._epoch = 0  # bumped by reset and new goals: late plan answers of before are ignored
-        self._answers: OrderedDict[int, tuple] = OrderedDict()  # stamp -> (subgoal msg, local_plan msg)
         self._episode_starts: list[tuple[int, int]] = []  # (stamp, episode) of episode_start events
         self._episode_floor = -1  # the current episode's start is stamped after this
         self._unsent_events: list[dict] = []  # replans whose episode is not known yet
@@ -121,7 +116,7 @@ class WaypointNode(Node):
         except codec.MessageError as e:
             self.get_logger().error(f"skipping malformed /odom: {e}")
             return
-        cached = self._answers.get(stamp)
+        cached = self._book.cached(stamp)  # (subgoal msg, local_plan msg) sent
         if cached is not None:  # the simulator re-sent step t_k
             self._publish(*cached)
             self.resent += 1
@@ -130,9 +125,9 @@ class WaypointNode(Node):
             return  # its answer comes with the plan
         if stamp in self._terminal_stamps:
             return
-        if stamp <= self._floor or stamp < self._goal_stamp:
-            return  # stale: answered already, or from before this goal
-        self._newest = max(self._newest, stamp)
+        if self._book.stale(stamp):
+            return  # answered already, or from before this goal
+        self._book.seen(stamp)
         if self._waiting is None or stamp >= self._waiting[0]:
             self._waiting = (stamp, pose)
         self._drain()
@@ -144,14 +139,14 @@ class WaypointNode(Node):
         except codec.MessageError as e:
             self.get_logger().error(f"skipping malformed /goal_pose: {e}")
             return
-        if self._goal is not None and stamp == self._goal_stamp and np.array_equal(goal, self._goal):
+        if self._goal is not None and stamp == self._book.goal_stamp and np.array_equal(goal, self._goal):
             return  # the same goal delivered again
         try:
             self.wg.reset(goal)
         except PlanningError as e:
             self.get_logger().error(f"skipping /goal_pose: {e}")
             return
-        self._goal, self._goal_stamp = goal, stamp
+        self._goal, self._book.goal_stamp = goal, stamp
         self._epoch += 1
         self._inflight = None
         if self._waiting is not None and self._waiting[0] < stamp:
@@ -180,12 +175,11 @@ class WaypointNode(Node):
         self._epoch += 1
         self._inflight = None
         self._waiting = None
-        self._answers.clear()
-        self._goal, self._goal_stamp = None, 0  # wg.reset(goal) follows with the next /goal_pose
-        self._floor = max(self._floor, self._newest)
+        self._goal = None  # wg.reset(goal) follows with the next /goal_pose
+        self._book.reset()
         # The next episode's start event is stamped after every observation seen so far
         # (sim time continues across episodes), whether it came before this reset or after.
-        self._episode_floor = self._newest
+        self._episode_floor = self._book.newest
         if self._unsent_events:
             self.get_logger().error(f"dropping {len(self._unsent_events)} replan event(s): no episode_start "
                                     "event came for their episode")
@@ -265,10 +259,7 @@ class WaypointNode(Node):
         answer = (codec.encode_subgoal(subgoal, stamp), codec.encode_path(local_plan, stamp))
         self._publish(*answer)
         self.answered += 1
-        self._answers[stamp] = answer
-        while len(self._answers) > self._cache_size:
-            self._answers.popitem(last=False)
-        self._floor = max(self._floor, stamp)
+        self._book.answered(stamp, answer)
 
     def _publish(self, subgoal_msg, local_plan_msg) -> None:
         self._plan_pub.publish(local_plan_msg)
