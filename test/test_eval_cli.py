@@ -120,6 +120,13 @@ def test_shipped_suites_load():
         assert other.planners == planners and (other.seed, other.episodes) == (quick.seed, quick.episodes)
         assert sorted({(c.map, c.obstacles, c.speed, c.cell_index) for c in suite.grid(other)}) == sorted(
             (c.map, c.obstacles, c.speed, c.cell_index) for c in suite.grid(quick))
+    # The final table's two suites are the paper grid's planners, seed and episodes, split.
+    finals = [suite.SuiteParams.load(REPO_ROOT / "params" / f"suite_final_{k}.yaml") for k in ("conventional", "drl")]
+    assert sum((f.planners for f in finals), ()) == paper.planners
+    for f in finals:
+        assert (f.maps, f.obstacles, f.speeds, f.seed, f.episodes) == (
+            paper.maps, paper.obstacles, paper.speeds, paper.seed, paper.episodes)
+    assert paper.seed not in (1, 2, 3, 4, 100, 200, 20261213)  # a seed never used before (calibration 100, tuning 200)
 
 
 def test_no_traceback_from_the_real_entry_point():
