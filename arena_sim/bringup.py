@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from arena_sim.errors import ArenaError, ConfigError
+from arena_sim.node_start import LAUNCHER_PID_ENV
 from arena_sim.params import PARAMS_DIR, parse_param_overrides
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
@@ -125,7 +126,8 @@ def _ros_value(v) -> str:
 
 
 def node_command(spec: NodeSpec) -> list[str]:
-    cmd = [sys.executable, "-m", spec.module, "--ros-args", "-r", f"__node:={spec.name}"]
+    # Through node_start: quiet on a signal during the node's imports, and gone with the launcher.
+    cmd = [sys.executable, "-m", "arena_sim.node_start", spec.module, "--ros-args", "-r", f"__node:={spec.name}"]
     for f in spec.params_files:
         cmd += ["--params-file", str(f)]
     for k, v in spec.params.items():
@@ -302,8 +304,9 @@ def _default_domain_id() -> int:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     launcher = Launcher({}, Path("."))
-    # Handlers before any child starts: a Ctrl-C during start-up still stops cleanly.
-    previous = {s: signal.signal(s, launcher.on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    # Handlers before any child starts: a Ctrl-C during start-up still stops cleanly. SIGHUP
+    # (a closed terminal) stops the graph like SIGTERM.
+    previous = {s: signal.signal(s, launcher.on_signal) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
     try:
         return _run(args, launcher)
     finally:
@@ -343,6 +346,7 @@ def _run(args, launcher: Launcher) -> int:
                         ROS_AUTOMATIC_DISCOVERY_RANGE="SUBNET" if args.network else "LOCALHOST")
     # Synchronous Fast DDS publication: each hop of a lockstep step costs less CPU and latency.
     launcher.env.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
+    launcher.env[LAUNCHER_PID_ENV] = str(os.getpid())
     launcher.log_dir = log_dir
     try:
         specs = plan_nodes(args, n_obstacles, speed)

@@ -200,7 +200,7 @@ def run_node(make_node, argv: list[str] | None = None, executor="events", done=N
     spin_once: a signal stops the node within ``POLL_S``.
     """
     stop: list[int] = []
-    for s in (signal.SIGINT, signal.SIGTERM):
+    for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):  # SIGHUP: a closed terminal
         signal.signal(s, lambda signum, _frame: stop.append(signum))
     # Fast DDS sends in the publishing thread instead of waking a sender thread: in lockstep
     # this nearly halves the CPU per step (bench/lockstep.py). Read when rclpy initialises;

@@ -201,3 +201,33 @@ def test_a_dead_node_is_named_and_the_rest_stopped(tmp_path):
     assert rc == 1
     assert "node 'waypoint_generator' exited with code -9" in run.err
     assert all(gone(p) for p in run.pids().values())
+
+
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGHUP])
+def test_the_launchers_death_or_hangup_stops_every_node(tmp_path, sig):
+    # kill -9 of the launcher (its handlers never run) or a closed terminal (SIGHUP): no node
+    # may be left running (issue 17). The nodes die with their parent (PR_SET_PDEATHSIG).
+    run = Bringup(tmp_path, "--map", "empty", "--scenario", str(short_scenario(tmp_path)), "--planner", "none")
+    wait_for(lambda: run.has("[simulator]") and len(run.pids()) == 4, 120, "the nodes to start")
+    pids = run.pids()
+    run.proc.send_signal(sig)
+    run.proc.wait(timeout=60)
+    wait_for(lambda: all(gone(p) for p in pids.values()), 30, "every node to stop")
+
+
+def _catches_sighup(pid: int) -> bool:
+    with open(f"/proc/{pid}/status") as f:
+        caught = next(int(ln.split()[1], 16) for ln in f if ln.startswith("SigCgt:"))
+    return bool(caught & (1 << (signal.SIGHUP - 1)))
+
+
+def test_a_node_stopped_during_its_imports_prints_no_traceback():
+    # Ctrl-C while the node is still importing (issue 17: five tracebacks from import code).
+    # node_start's handlers are in once the process catches SIGHUP (Python itself does not).
+    p = subprocess.Popen([sys.executable, "-m", "arena_sim.node_start", "arena_sim.node"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, start_new_session=True)
+    wait_for(lambda: p.poll() is not None or _catches_sighup(p.pid), 30, "node_start's handlers")
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=60)
+    # 130: stopped during the imports; 0: the node's own loop had started and stopped cleanly.
+    assert "Traceback" not in err and p.returncode in (128 + signal.SIGINT, 0), (p.returncode, err)
