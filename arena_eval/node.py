@@ -88,7 +88,7 @@ class EvaluatorNode(Node):
         self.key = CellKey(p.planner, p.map, p.obstacles, p.speed, p.seed)
         self.writer = ResultsWriter(p.out_dir, [self.key], resume=p.resume)
         self.collector = EpisodeCollector(logger=_RosLog(self.get_logger()))
-        self.written = self.skipped = 0
+        self.written = self.skipped = self.stalled = 0
         self.summary: dict | None = None
         self._summary_pub = self.create_publisher(String, SUMMARY_TOPIC, codec.QOS_LATCHED)
         self.create_subscription(codec.TOPICS["/arena/events"].msg_type, "/arena/events", self._on_event,
@@ -103,7 +103,13 @@ class EvaluatorNode(Node):
     def _on_event(self, msg) -> None:
         seen_end = self.collector.suite_end
         rec = self.collector.feed(msg.data)
-        if rec is not None:
+        if rec is not None and rec.reason == "stalled":
+            # The graph's fault (a node stopped answering), not the planner's: not an outcome.
+            # It stays in the log and the events; without a row, --resume runs it again.
+            self.stalled += 1
+            self.get_logger().warning(f"episode {rec.episode} stalled: not written to {self.params.out_dir}/ "
+                                      f"(a stall is no result; rerun with --resume to run it again)")
+        elif rec is not None:
             if self.writer.done(self.key, rec.episode):
                 self.skipped += 1
                 self.get_logger().info(f"episode {rec.episode} is already in {self.params.out_dir}: skipped")

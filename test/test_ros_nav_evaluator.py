@@ -132,3 +132,21 @@ def test_bad_parameters(tmp_path, override, needle):
             EvaluatorNode(context=h.context, parameter_overrides=[Parameter("out_dir", value=str(tmp_path)), override])
     finally:
         h.close()
+
+
+def test_a_stalled_episode_is_no_row_and_resume_runs_it_again(tmp_path, graph_factory):
+    # Issue 17: a stall (a node stopped answering) was filed as a failed episode and --resume
+    # skipped it, so the summary said 50 % where an uninterrupted run says 100 %.
+    out = tmp_path / "run"
+    g = graph_factory(out)
+    g.send(start(0, 0), end(0, 100), start(1, 200), end(1, 260, reason="stalled", time_s=6.0))
+    wait_for(lambda: g.node.stalled == 1, what="the stalled episode")
+    assert [r["episode"] for r in read_episodes(out / "episodes.csv")] == ["0"]
+    g.close()
+    g2 = graph_factory(out, resume=True)
+    g2.send(start(0, 0), end(0, 100), start(1, 200), end(1, 300),
+            {"schema": S, "type": "suite_end", "episodes": 2, "stamp": 300})
+    wait_for(lambda: g2.node.summary is not None, what="the summary")
+    assert (g2.node.written, g2.node.skipped) == (1, 1)  # episode 1 ran again
+    assert [r["reason"] for r in read_episodes(out / "episodes.csv")] == ["goal", "goal"]
+    assert read_summary(out / "summary.csv")[0]["success_pct"] == 100.0
