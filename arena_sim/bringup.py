@@ -398,8 +398,9 @@ def _watch(launcher: Launcher, summary_csv: Path, t_start: float) -> tuple[int, 
                 continue
             if sim_done_at is not None and (c is not evaluator or _fresh(summary_csv, t_start)):
                 continue  # the suite is over: only the evaluator still matters
-            return EXIT_FAILED, f"error: node '{c.name}' exited with code {code}: {c.last_error()} " \
-                                f"(log: {c.log_path})"
+            # A signal is no error the node printed: its last line would read as the cause.
+            how = f"was killed by signal {-code}" if code < 0 else f"exited with code {code}: {c.last_error()}"
+            return EXIT_FAILED, f"error: node '{c.name}' {how} (log: {c.log_path})"
         if sim_done_at is not None:
             if evaluator is None or _fresh(summary_csv, t_start):
                 where = f"results in {summary_csv.parent}/" if evaluator is not None else "no evaluator was started"

@@ -207,7 +207,10 @@ class SimulatorNode(Node):
             have = pub.get_subscription_count()
             if have < need:
                 missing.append(f"{topic}: {have} of {need} subscriptions matched")
-        if self.cfg.expect_cmd_publisher and self._cmd_sub.get_publisher_count() < 1:
+        # With every episode finished before (--resume), nothing will need a command: no wait
+        # for a driver that a user may not have started.
+        left = len(set(range(self.cfg.episodes)) - self._skip)
+        if self.cfg.expect_cmd_publisher and left and self._cmd_sub.get_publisher_count() < 1:
             missing.append("no publisher on /cmd_vel")
         missing += [f"service {n} is not available" for n, c in self._reset_clients.items() if not c.service_is_ready()]
         return missing

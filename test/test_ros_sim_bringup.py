@@ -199,7 +199,7 @@ def test_a_dead_node_is_named_and_the_rest_stopped(tmp_path):
     os.kill(run.pids()["waypoint_generator"], signal.SIGKILL)
     rc = run.wait(timeout=60)
     assert rc == 1
-    assert "node 'waypoint_generator' exited with code -9" in run.err
+    assert "node 'waypoint_generator' was killed by signal 9 (log:" in run.err
     assert all(gone(p) for p in run.pids().values())
 
 
@@ -231,3 +231,19 @@ def test_a_node_stopped_during_its_imports_prints_no_traceback():
     _, err = p.communicate(timeout=60)
     # 130: stopped during the imports; 0: the node's own loop had started and stopped cleanly.
     assert "Traceback" not in err and p.returncode in (128 + signal.SIGINT, 0), (p.returncode, err)
+
+
+def test_resume_with_nothing_left_and_no_driver_finishes_at_once(tmp_path):
+    # Issue 17: `--planner none --resume` with every episode written waited 60 s for a user's
+    # node that nothing needed, then failed.
+    from arena_eval.results import EPISODE_COLUMNS
+    out = tmp_path / "run"
+    out.mkdir()
+    row = ",".join(["none", "empty", "0", "0.0", "0", "0", "goal", "1", "5.00", "1.500", "0", "0"])
+    (out / "episodes.csv").write_text(",".join(EPISODE_COLUMNS) + "\n" + row + "\n")
+    run = Bringup(tmp_path, "--map", "empty", "--scenario", str(short_scenario(tmp_path)), "--planner", "none",
+                  "--episodes", "1", "--seed", "0", "--resume")
+    rc = run.wait(timeout=55)  # under the simulator's 60 s wait for a /cmd_vel publisher
+    assert rc == 0, "".join(run.lines[-20:]) + run.err
+    assert "suite finished" in "".join(run.lines)
+    assert (out / "summary.csv").is_file()
