@@ -1,67 +1,102 @@
-# The shipped model's training config (run lanes1): params/drl_train.yaml with discount 0.99 and
-# learning rate 1e-3 annealed to 0; total_steps 10 M at the start, 18 M from update 340 on, and
-# curriculum.up_threshold 0.75 from update 1060 on (see HISTORY.md and changes.log).
+# The shipped model's training config (run runs/burger, issue 13): docs/experiments/drl_burger.yaml, written
+# by the trainer as runs/burger/config.yaml; one uninterrupted run, no resume, 20.0 M steps in 83.5 min.
 train:
   ros__parameters:
-    seed: 0
-    checkpoint_every: 20        # PPO updates between checkpoints (all worlds restart there: exact --resume)
+    seed: 20261217
+    checkpoint_every: 20
     torch_threads: 1
     plot_every: 20
-    network_fc_size: 128        # two fully connected layers
-    network_memory_size: 64     # GRU hidden size
+    network_fc_size: 128
+    network_memory_size: 64
     network_log_std_init: -0.5
+    snapshot_every: 120
+    init_from: ''
 ppo:
   ros__parameters:
-    gamma: 0.99                 # 0.9 (paper) never learned to reach goals here (README)
-    gae_lambda: 0.95            # paper
+    gamma: 0.99
+    gae_lambda: 0.95
     learning_rate: 0.001
     anneal_lr: true
-    adam_eps: 0.00001
-    clip_coef: 0.2              # paper
+    adam_eps: 1.0e-05
+    clip_coef: 0.2
     clip_vloss: true
-    max_grad_norm: 0.5          # paper
-    num_worlds: 64              # the paper's batch size 64, read as 64 parallel worlds
+    max_grad_norm: 0.5
+    num_worlds: 64
     rollout_steps: 128
     minibatch_size: 2048
-    sequence_length: 16         # GRU training sequences (BPTT length)
+    sequence_length: 16
     update_epochs: 4
     ent_coef: 0.0
     vf_coef: 0.5
     norm_adv: true
     target_kl: 0.0
-    total_steps: 10000000
+    total_steps: 20000000
 env:
   ros__parameters:
-    scan_size: 344              # paper: 360 beams down-sampled to 344 (min per bin)
-    subgoal: waypoint           # intermediate planner (spatial horizon + A*), as at deployment
+    scan_size: 344
+    subgoal: waypoint
     timeout_s: 60.0
     collision_ends: true
     goal_distance_min: 3.0
     goal_distance_max: 10.0
-    world_episodes: 1           # a new random world every episode
-    obstacle_radius: [0.2, 0.3]
-    lane_fraction: 0.5          # half the obstacles go back and forth on lanes along/across the start-goal line
-    lane_length: [3.0, 8.0]     # m
-    sim_threads: 0               # 0: the simulator picks (threads for >= 8 worlds each)
+    world_episodes: 1
+    obstacle_radius:
+    - 0.2
+    - 0.3
+    lane_fraction: 0.5
+    lane_length:
+    - 3.0
+    - 8.0
+    sim_threads: 0
 reward:
   ros__parameters:
     success: 15.0
     collision: -10.0
     danger: -0.15
-    safe_distance: 0.4           # robot radius + 0.1 m (the paper does not give d_safe)
+    safe_clearance: 0.1
     progress_gain: 0.25
     regress_gain: 0.4
     move: -0.01
     still_distance: 0.001
+    time: 0.0
+    timeout: 0.0
 curriculum:
   ros__parameters:
-    stage_obstacles: [0, 2, 4, 6, 8, 10, 12]
-    stage_speeds: [0.0, 0.1, 0.15, 0.2, 0.25, 0.3, 0.3]
-    stage_boxes: [0, 1, 2, 3, 4, 4, 5]
-    stage_walls: [0, 2, 4, 5, 5, 5, 5]           # most interior walls (stage 0: an empty room)
+    stage_obstacles:
+    - 0
+    - 2
+    - 4
+    - 6
+    - 8
+    - 10
+    - 12
+    stage_speeds:
+    - 0.0
+    - 0.1
+    - 0.15
+    - 0.2
+    - 0.25
+    - 0.3
+    - 0.3
+    stage_boxes:
+    - 0
+    - 1
+    - 2
+    - 3
+    - 4
+    - 4
+    - 5
+    stage_walls:
+    - 0
+    - 2
+    - 4
+    - 5
+    - 5
+    - 5
+    - 5
     start_stage: 0
     window: 200
-    up_threshold: 0.85
+    up_threshold: 0.75
     down_threshold: 0.5
 worlds:
   ros__parameters:
@@ -70,8 +105,18 @@ worlds:
     border: 0.15
     walls_min: 0
     walls_max: 5
-    wall_length: [2.0, 7.0]
+    wall_length:
+    - 2.0
+    - 7.0
     wall_thickness: 0.15
     door_probability: 0.6
-    door_width: [1.2, 2.0]
-    box_size: [0.3, 1.2]
+    door_width:
+    - 1.2
+    - 2.0
+    box_size:
+    - 0.3
+    - 1.2
+    corridor_probability: 0.0
+    corridor_width:
+    - 2.0
+    - 3.2
