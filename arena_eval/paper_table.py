@@ -4,7 +4,8 @@ The paper's nine upper cells (obstacle speed x obstacle count) are means over it
 (office and empty), 100 runs per map; its lower block gives Overall (the mean of the nine
 cells), Empty and Office (means of each map's nine cells). Ours is computed the same way from
 summary.csv rows: a cell's Success, Time and Path are the two maps' means, its Collisions the
-mean of the two maps' totals. A cell with one map only, or with no success on a map (no Time,
+mean of the two maps' totals scaled to the paper's 100 runs per map (a run of 20 episodes with
+3 collisions counts 15), so that the counts compare. A cell with one map only, or with no success on a map (no Time,
 no Path), shows what it has and is marked ``*``. Each entry reads ``ours (paper)``.
 
 Beside Table I, ``success_intervals`` gives each planner's overall success over all its
@@ -41,6 +42,13 @@ def _mean(values: list[float]) -> float:
     return sum(vals) / len(vals) if vals else math.nan
 
 
+def _value(row: dict, metric: str) -> float:
+    """A summary row's metric; collisions per 100 episodes, the paper's runs per map and cell."""
+    if metric == "collisions":
+        return 100.0 * float(row["collisions"]) / int(row["episodes"])
+    return float(row[metric])
+
+
 def two_map_cells(summaries: Iterable[dict]) -> dict[tuple, dict]:
     """{(planner, v_obs, obstacles): {metric: mean over maps, "maps": n, "complete": bool}}."""
     by: dict[tuple, list[dict]] = {}
@@ -48,7 +56,7 @@ def two_map_cells(summaries: Iterable[dict]) -> dict[tuple, dict]:
         by.setdefault((s["planner"], float(s["speed"]), int(s["obstacles"])), []).append(s)
     out = {}
     for key, rows in by.items():
-        cell = {m: _mean([float(r[m]) for r in rows]) for m, _, _ in METRICS}
+        cell = {m: _mean([_value(r, m) for r in rows]) for m, _, _ in METRICS}
         cell["maps"] = len({r["map"] for r in rows})
         cell["complete"] = cell["maps"] == 2 and all(not math.isnan(float(r["time_s"])) for r in rows)
         cell["episodes"] = sum(int(r["episodes"]) for r in rows)
@@ -64,7 +72,7 @@ def block_means(summaries: list[dict], planner: str) -> dict[str, dict]:
     for map_ in ("empty", "office"):
         mrows = [s for s in rows if s["map"] == map_]
         if mrows:
-            out[map_] = {m: _mean([float(s[m]) for s in mrows]) for m, _, _ in METRICS}
+            out[map_] = {m: _mean([_value(s, m) for s in mrows]) for m, _, _ in METRICS}
     return out
 
 
@@ -123,7 +131,8 @@ def table_one(summaries: Iterable[dict], paper: dict[tuple, dict] | None = None)
         return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rs])
     episodes = sorted({int(s["episodes"]) for s in summaries})
     note = (f"Each entry: ours (paper). Upper block: means over the two maps, {'/'.join(map(str, episodes))} "
-            "episodes per map and cell here (the paper: 100); `*`: one map only, or a map without a success.")
+            "episodes per map and cell here (the paper: 100); Coll.: collisions per 100 episodes; "
+            "`*`: one map only, or a map without a success.")
     return "\n\n".join([md(header, rows), md(lower_header, lower), note])
 
 

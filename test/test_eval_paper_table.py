@@ -66,3 +66,10 @@ def test_cli_prints_table_one(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "95.0 (98.0)" in r.stdout  # the paper's TEB at 0.2 m/s with 5 obstacles: 98 %
     assert "95 % interval" in r.stdout
+
+
+def test_collisions_are_counted_per_100_episodes_as_the_paper_does():
+    rows = [row("dwa", "office", 5, 0.1, 90.0, collisions=3, episodes=20),
+            row("dwa", "empty", 5, 0.1, 100.0, collisions=1, episodes=10)]
+    assert two_map_cells(rows)[("dwa", 0.1, 5)]["collisions"] == pytest.approx((15.0 + 10.0) / 2)
+    assert block_means(rows, "dwa")["office"]["collisions"] == pytest.approx(15.0)
