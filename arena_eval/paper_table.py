@@ -97,6 +97,21 @@ def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return 100 * (c - h), 100 * (c + h)
 
 
+def difference(a: tuple[int, int], b: tuple[int, int], z: float = 1.96) -> tuple[float, float, float]:
+    """Success rate a minus b in points, with a 95 % interval (Newcombe's hybrid of the two Wilson
+    intervals): a gap whose interval holds 0 is no gap."""
+    (ka, na), (kb, nb) = a, b
+    if not na or not nb:
+        return math.nan, math.nan, math.nan
+    pa, pb = ka / na, kb / nb
+    la, ua = (x / 100 for x in wilson(ka, na, z))
+    lb, ub = (x / 100 for x in wilson(kb, nb, z))
+    d = pa - pb
+    lo = d - math.sqrt((pa - la) ** 2 + (ub - pb) ** 2)
+    hi = d + math.sqrt((ua - pa) ** 2 + (pb - lb) ** 2)
+    return 100 * d, 100 * lo, 100 * hi
+
+
 def table_one(summaries: Iterable[dict], paper: dict[tuple, dict] | None = None) -> str:
     """Markdown: the nine two-map cells per planner, then Overall, Empty and Office."""
     summaries = list(summaries)
@@ -140,12 +155,18 @@ def success_intervals(summaries: Iterable[dict]) -> str:
     """Markdown: each planner's success over all episodes (and per map), with 95 % Wilson intervals."""
     summaries = list(summaries)
     header = ["Planner", "Episodes", "Succ. [%]", "95 % interval", "office: Succ. [%] (95 %)", "empty: Succ. [%] (95 %)"]
+    planners = list(dict.fromkeys(s["planner"] for s in summaries))
+    reference = "drl" if "drl" in planners else None
+    if reference:
+        header.append("drl minus this [points] (95 %)")
+
+    def rate(rows_: list[dict]) -> tuple[int, int]:
+        n = sum(int(r["episodes"]) for r in rows_)
+        k = round(sum(int(r["episodes"]) * float(r["success_pct"]) / 100 for r in rows_))
+        return k, n
+    ref_rate = rate([s for s in summaries if s["planner"] == reference]) if reference else None
     rows = []
-    for planner in dict.fromkeys(s["planner"] for s in summaries):
-        def rate(rows_: list[dict]) -> tuple[int, int]:
-            n = sum(int(r["episodes"]) for r in rows_)
-            k = round(sum(int(r["episodes"]) * float(r["success_pct"]) / 100 for r in rows_))
-            return k, n
+    for planner in planners:
         mine = [s for s in summaries if s["planner"] == planner]
         k, n = rate(mine)
         lo, hi = wilson(k, n)
@@ -154,6 +175,10 @@ def success_intervals(summaries: Iterable[dict]) -> str:
             km, nm = rate([s for s in mine if s["map"] == map_])
             a, b = wilson(km, nm)
             per_map.append(f"{_fmt(100 * km / nm if nm else math.nan, 1)} ({_fmt(a, 1)}-{_fmt(b, 1)})")
-        rows.append([planner, str(n), _fmt(100 * k / n if n else math.nan, 1), f"{_fmt(lo, 1)}-{_fmt(hi, 1)}"] + per_map)
+        row = [planner, str(n), _fmt(100 * k / n if n else math.nan, 1), f"{_fmt(lo, 1)}-{_fmt(hi, 1)}"] + per_map
+        if reference:
+            d, a, b = difference(ref_rate, (k, n))
+            row.append("-" if planner == reference else f"{_fmt(d, 1)} ({_fmt(a, 1)} to {_fmt(b, 1)})")
+        rows.append(row)
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join([":---"] + ["---:"] * (len(header) - 1)) + "|"]
     return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])

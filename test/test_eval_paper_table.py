@@ -73,3 +73,13 @@ def test_collisions_are_counted_per_100_episodes_as_the_paper_does():
             row("dwa", "empty", 5, 0.1, 100.0, collisions=1, episodes=10)]
     assert two_map_cells(rows)[("dwa", 0.1, 5)]["collisions"] == pytest.approx((15.0 + 10.0) / 2)
     assert block_means(rows, "dwa")["office"]["collisions"] == pytest.approx(15.0)
+
+
+def test_difference_interval():
+    from arena_eval.paper_table import difference
+    d, lo, hi = difference((166, 180), (155, 180))  # 92.2 % against 86.1 %
+    assert d == pytest.approx(6.1, abs=0.05) and lo < 0 < hi  # no gap at 180 episodes each
+    d, lo, hi = difference((90, 100), (50, 100))
+    assert d == pytest.approx(40.0) and 27 < lo < hi < 51
+    text = success_intervals([row("drl", "office", 5, 0.1, 90.0), row("dwa", "office", 5, 0.1, 50.0)])
+    assert "drl minus this" in text and "40.0 (" in text
