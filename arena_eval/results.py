@@ -106,6 +106,16 @@ def _atomic_write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def _shown_header(line: str, limit: int = 80) -> str:
+    """A bad first line for a one-line error: itself when short and printable, else what it is
+    (a garbage or binary file would fill the terminal with bytes and escapes)."""
+    if len(line) <= limit and line.isprintable():
+        return f"the first line {line!r}"
+    if line.isprintable():
+        return f"the first line ({len(line)} characters, starting {line[:40]!r})"
+    return f"the first line ({len(line)} characters, not text)"
+
+
 def read_episodes(path: str | Path, repair: bool = False) -> list[dict]:
     """Rows of an episodes.csv as text dicts.
 
@@ -125,9 +135,14 @@ def read_episodes(path: str | Path, repair: bool = False) -> list[dict]:
     text = data.decode("utf-8", errors="replace")
     if not text:
         return []
-    lines = list(csv.reader(io.StringIO(text)))
-    if tuple(lines[0]) != EPISODE_COLUMNS:
-        raise ResultsError(f"{path}: header {','.join(lines[0])!r} is not {','.join(EPISODE_COLUMNS)!r}")
+    first = text.split("\n", 1)[0].rstrip("\r")
+    if first != ",".join(EPISODE_COLUMNS):  # checked before csv parses a file that may be no CSV at all
+        raise ResultsError(f"{path}: {_shown_header(first)} is not the header "
+                           f"{','.join(EPISODE_COLUMNS)!r} (not an episodes.csv of arena_eval)")
+    try:
+        lines = list(csv.reader(io.StringIO(text)))
+    except csv.Error as e:
+        raise ResultsError(f"{path}: not a CSV file ({e})") from None
     rows = []
     for n, values in enumerate(lines[1:], start=2):
         if len(values) != len(EPISODE_COLUMNS):

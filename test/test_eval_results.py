@@ -126,6 +126,14 @@ def test_corrupt_episodes_csv_is_a_one_line_error(tmp_path, content, fragment):
     assert "\n" not in str(e.value)
 
 
+def test_a_garbage_header_is_described_not_printed(tmp_path):
+    # Issue 17: a binary episodes.csv was printed as some 300 bytes, escapes included.
+    (tmp_path / "episodes.csv").write_bytes(bytes(range(1, 256)) + b"\x1b[31m" * 20 + b"\n")
+    with pytest.raises(ResultsError, match="not text") as e:
+        ResultsWriter(tmp_path, CELLS, resume=True)
+    assert len(str(e.value)) < 300 + len(str(tmp_path)) and "\x1b" not in str(e.value) and str(e.value).isprintable()
+
+
 def test_tables_show_the_paper_layout(tmp_path):
     run_all(tmp_path)
     s = read_summary(tmp_path / "summary.csv")
