@@ -106,9 +106,12 @@ class Scenario:
         """Random start and goal at least ``min_path_distance`` apart along the path,
         ``obstacles`` random-motion obstacles at ``speed`` m/s."""
         groups = (ObstacleGroup(count=int(obstacles), speed=float(speed)),) if obstacles else ()
+        # Errors name what the user gave (issue 17: "<random>" read as a file name).
+        source = (f"--obstacles {obstacles} on map '{world.name}' (a random scenario: the map has no "
+                  f"scenarios/obstacles_{obstacles}.yaml)")
         sc = cls(name=f"random_{int(obstacles)}", start="random", goal="random",
-                 min_path_distance=float(min_path_distance), obstacles=groups, source="<random>")
-        _check_group_values(sc, "<random>")
+                 min_path_distance=float(min_path_distance), obstacles=groups, source=source)
+        _check_group_values(sc, source)
         return sc.validated(world, robot or RobotParams.load())
 
     def with_overrides(self, obstacles: int | None = None, speed: float | None = None) -> "Scenario":

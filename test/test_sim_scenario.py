@@ -193,3 +193,11 @@ def test_missing_file_unreachable_goal_and_tiny_map(tmp_path):
     with pytest.raises(ScenarioError, match="min_path_distance"):
         Simulation(world, sc, ROBOT, SimParams()).reset(0)
     assert issubclass(ScenarioError, ArenaError)
+
+
+def test_a_random_scenario_error_names_the_option_and_the_map():
+    # Issue 17: "<random>" was named as the source of a bad --obstacles count.
+    from arena_sim.scenario import resolve_scenario
+    with pytest.raises(ScenarioError) as e:
+        resolve_scenario("empty", obstacles=9000, speed=0.2)
+    assert str(e.value).startswith("--obstacles 9000 on map 'empty'") and "<random>" not in str(e.value)
