@@ -27,6 +27,7 @@ import numpy as np
 from arena_eval import cli
 from arena_eval.results import (EPISODES_CSV, SUMMARY_CSV, TRAJECTORIES, CellKey, merged_summaries, parse_row,
                                 read_episodes, read_summary)
+from arena_eval.tables import totals
 from arena_sim.errors import ArenaError
 
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:gray")
@@ -126,12 +127,8 @@ def relative(summary: list[dict], planner: str, reference: str, map_: str, speed
     better than the reference in each; the three are averaged (the paper adds them; the mean
     keeps the reference at 100 %). Collisions count +1 on both sides (a planner without one)."""
     def agg(p):
-        cs = [s for s in summary if s["planner"] == p and s["map"] == map_ and s["speed"] == speed]
-        eps = sum(s["episodes"] for s in cs)
-        wins = [(s["episodes"] * s["success_pct"] / 100, s["time_s"]) for s in cs]
-        n_win = sum(w for w, _ in wins)
-        t = sum(w * t for w, t in wins if w > 0) / n_win if n_win else math.nan
-        return 100 * n_win / eps if eps else math.nan, t, sum(s["collisions"] for s in cs)
+        o = totals([s for s in summary if s["planner"] == p and s["map"] == map_ and s["speed"] == speed])
+        return o["success_pct"], o["time_s"], o["collisions"]
     s_p, t_p, c_p = agg(planner)
     s_r, t_r, c_r = agg(reference)
     parts = [s_p / s_r if s_r else math.nan, t_r / t_p if t_p else math.nan, (c_r + 1) / (c_p + 1)]

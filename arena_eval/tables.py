@@ -87,7 +87,7 @@ def paper_tables(summaries: Iterable[Any]) -> str:
     return "\n\n".join(out)
 
 
-def _overall(cells: list) -> dict:
+def totals(cells: list) -> dict:
     """Totals over cells: success and replans weighted by episodes, time by successes."""
     eps = sum(_get(s, "episodes") for s in cells)
     wins = [(_get(s, "episodes") * _get(s, "success_pct") / 100, _get(s, "time_s")) for s in cells]
@@ -113,7 +113,7 @@ def compare_table(a: Iterable[Any], b: Iterable[Any], label_a: str = "A", label_
                 _num(_get(s, "replans_mean"), 2)]
     rows = [[str(x) if i < 3 else _speed(x) for i, x in enumerate(key(sa))] + cols(sa) + cols(sb) for sa, sb in pairs]
     if pairs:
-        rows.append(["**all**", "", "", ""] + cols(_overall([p[0] for p in pairs])) + cols(_overall([p[1] for p in pairs])))
+        rows.append(["**all**", "", "", ""] + cols(totals([p[0] for p in pairs])) + cols(totals([p[1] for p in pairs])))
     return _markdown(header, rows, [":---", ":---"] + ["---:"] * (len(header) - 2))
 
 
@@ -126,8 +126,8 @@ def overall_table(summaries: Iterable[Any]) -> str:
     rows = []
     for planner in planners:
         cells = [s for s in summaries if _get(s, "planner") == planner]
-        o = _overall(cells)
-        per_map = [_overall([s for s in cells if _get(s, "map") == m]) for m in maps]
+        o = totals(cells)
+        per_map = [totals([s for s in cells if _get(s, "map") == m]) for m in maps]
         rows.append([planner, str(o["episodes"]), _num(o["success_pct"], 1), _num(o["time_s"], 1), str(o["collisions"]),
                      _num(o["replans_mean"], 2)] + [_num(pm["success_pct"], 1) for pm in per_map])
     return _markdown(header, rows, [":---"] + ["---:"] * (len(header) - 1))

@@ -83,3 +83,12 @@ def test_difference_interval():
     assert d == pytest.approx(40.0) and 27 < lo < hi < 51
     text = success_intervals([row("drl", "office", 5, 0.1, 90.0), row("dwa", "office", 5, 0.1, 50.0)])
     assert "drl minus this" in text and "40.0 (" in text
+
+
+def test_relative_performance_to_arena():
+    from arena_eval.plots import relative
+    rows = [row("drl", "office", 5, 0.3, 100.0, time_s=100.0, collisions=1),
+            row("dwa", "office", 5, 0.3, 50.0, time_s=200.0, collisions=3)]
+    assert relative(rows, "drl", "drl", "office", 0.3) == pytest.approx(100.0)
+    # success 50/100, time 100/200, collisions (1+1)/(3+1): each half as good
+    assert relative(rows, "dwa", "drl", "office", 0.3) == pytest.approx(50.0)
