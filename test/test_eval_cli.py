@@ -127,6 +127,10 @@ def test_shipped_suites_load():
         assert (f.maps, f.obstacles, f.speeds, f.seed, f.episodes) == (
             paper.maps, paper.obstacles, paper.speeds, paper.seed, paper.episodes)
     assert paper.seed not in (1, 2, 3, 4, 100, 200, 20261213)  # a seed never used before (calibration 100, tuning 200)
+    sub_final = suite.SuiteParams.load(REPO_ROOT / "params" / "suite_final_dwa_subsample.yaml")
+    assert (sub_final.planners, sub_final.waypoint_mode, sub_final.seed) == (("dwa",), "subsample", paper.seed)
+    assert [c.cell_index for c in suite.grid(sub_final)] == [c.cell_index for c in suite.grid(finals[0])
+                                                             if c.planner == "dwa"]
 
 
 def test_no_traceback_from_the_real_entry_point():
