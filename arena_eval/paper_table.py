@@ -18,6 +18,8 @@ import math
 from pathlib import Path
 from typing import Any, Iterable
 
+from arena_eval.tables import markdown_table
+
 PAPER_CSV = Path(__file__).resolve().parent / "data" / "paper_table1.csv"
 # Our registry names -> the paper's.
 PAPER_NAMES = {"drl": "ARENA", "cadrl": "CADRL", "dwa": "DWA", "mpc": "MPC", "teb": "TEB"}
@@ -142,8 +144,7 @@ def table_one(summaries: Iterable[dict], paper: dict[tuple, dict] | None = None)
             lower.append([block.capitalize() if i == 0 else "", planner] + [_pair(ours, ref, m, nd) for m, _, nd in METRICS])
 
     def md(h, rs):
-        lines = ["| " + " | ".join(h) + " |", "|" + "|".join([":---", ":---"] + ["---:"] * (len(h) - 2)) + "|"]
-        return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rs])
+        return markdown_table(h, rs, [":---", ":---"] + ["---:"] * (len(h) - 2))
     episodes = sorted({int(s["episodes"]) for s in summaries})
     note = (f"Each entry: ours (paper). Upper block: means over the two maps, {'/'.join(map(str, episodes))} "
             "episodes per map and cell here (the paper: 100); Coll.: collisions per 100 episodes; "
@@ -180,5 +181,4 @@ def success_intervals(summaries: Iterable[dict]) -> str:
             d, a, b = difference(ref_rate, (k, n))
             row.append("-" if planner == reference else f"{_fmt(d, 1)} ({_fmt(a, 1)} to {_fmt(b, 1)})")
         rows.append(row)
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join([":---"] + ["---:"] * (len(header) - 1)) + "|"]
-    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows])
+    return markdown_table(header, rows, [":---"] + ["---:"] * (len(header) - 1))

@@ -36,7 +36,7 @@ def _speed(v: float) -> str:
     return f"{v:g}"
 
 
-def _markdown(header: list[str], rows: list[list[str]], align: list[str] | None = None) -> str:
+def markdown_table(header: list[str], rows: list[list[str]], align: list[str] | None = None) -> str:
     align = align or ["---:"] * len(header)
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join(align) + "|"]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
@@ -51,7 +51,7 @@ def long_table(summaries: Iterable[Any]) -> str:
              str(_get(s, "episodes")), _num(_get(s, "time_s"), 1), _num(_get(s, "path_m"), 2),
              str(_get(s, "collisions")), _num(_get(s, "success_pct"), 1), _num(_get(s, "replans_mean"), 2)]
             for s in summaries]
-    return _markdown(header, rows, [":---", ":---"] + ["---:"] * (len(header) - 2))
+    return markdown_table(header, rows, [":---", ":---"] + ["---:"] * (len(header) - 2))
 
 
 def paper_tables(summaries: Iterable[Any]) -> str:
@@ -83,7 +83,7 @@ def paper_tables(summaries: Iterable[Any]) -> str:
         episodes = sorted({_get(s, "episodes") for s in cells})
         eps = "/".join(map(str, episodes))
         out.append(f"**{map_}** ({eps} episodes per cell)\n\n"
-                   + _markdown(header, rows, [":---", ":---"] + ["---:"] * (len(header) - 2)))
+                   + markdown_table(header, rows, [":---", ":---"] + ["---:"] * (len(header) - 2)))
     return "\n\n".join(out)
 
 
@@ -114,7 +114,7 @@ def compare_table(a: Iterable[Any], b: Iterable[Any], label_a: str = "A", label_
     rows = [[str(x) if i < 3 else _speed(x) for i, x in enumerate(key(sa))] + cols(sa) + cols(sb) for sa, sb in pairs]
     if pairs:
         rows.append(["**all**", "", "", ""] + cols(totals([p[0] for p in pairs])) + cols(totals([p[1] for p in pairs])))
-    return _markdown(header, rows, [":---", ":---"] + ["---:"] * (len(header) - 2))
+    return markdown_table(header, rows, [":---", ":---"] + ["---:"] * (len(header) - 2))
 
 
 def overall_table(summaries: Iterable[Any]) -> str:
@@ -130,7 +130,7 @@ def overall_table(summaries: Iterable[Any]) -> str:
         per_map = [totals([s for s in cells if _get(s, "map") == m]) for m in maps]
         rows.append([planner, str(o["episodes"]), _num(o["success_pct"], 1), _num(o["time_s"], 1), str(o["collisions"]),
                      _num(o["replans_mean"], 2)] + [_num(pm["success_pct"], 1) for pm in per_map])
-    return _markdown(header, rows, [":---"] + ["---:"] * (len(header) - 1))
+    return markdown_table(header, rows, [":---"] + ["---:"] * (len(header) - 1))
 
 
 def main(argv: list[str] | None = None) -> int:
