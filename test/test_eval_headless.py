@@ -92,10 +92,16 @@ def test_ctrl_c_keeps_finished_episodes_and_exits_130(cell, tmp_path):
     assert 1 <= len(read_episodes(csv_path)) < 20
 
 
-def test_parallel_suite_equals_serial_suite_and_plots(tmp_path):
+def two_cell_suite(tmp_path, episodes: int):
+    """A suite file of DWA on empty with one obstacle at 0.1 and 0.2 m/s, seed 5."""
     f = tmp_path / "suite.yaml"
     f.write_text("suite:\n  ros__parameters:\n    maps: [empty]\n    obstacles: [1]\n    speeds: [0.1, 0.2]\n"
-                 "    planners: [dwa]\n    episodes: 1\n    seed: 5\n")
+                 f"    planners: [dwa]\n    episodes: {episodes}\n    seed: 5\n")
+    return f
+
+
+def test_parallel_suite_equals_serial_suite_and_plots(tmp_path):
+    f = two_cell_suite(tmp_path, episodes=1)
     serial, parallel = tmp_path / "serial", tmp_path / "parallel"
     assert suite.main(["--suite", str(f), "--out", str(serial)]) == 0
     assert suite.main(["--suite", str(f), "--out", str(parallel), "--jobs", "2"]) == 0
@@ -117,9 +123,7 @@ def test_parallel_suite_equals_serial_suite_and_plots(tmp_path):
 
 
 def test_a_grid_in_chunks_of_episodes_equals_one_run(tmp_path):
-    f = tmp_path / "suite.yaml"
-    f.write_text("suite:\n  ros__parameters:\n    maps: [empty]\n    obstacles: [1]\n    speeds: [0.1, 0.2]\n"
-                 "    planners: [dwa]\n    episodes: 2\n    seed: 5\n")
+    f = two_cell_suite(tmp_path, episodes=2)
     whole, chunks = tmp_path / "whole", tmp_path / "chunks"
     assert suite.main(["--suite", str(f), "--out", str(whole)]) == 0
     assert suite.main(["--suite", str(f), "--out", str(chunks), "--episodes", "1"]) == 0
