@@ -44,16 +44,27 @@ class LocalPlanner(ABC):
     Subclasses set ``Params`` (a frozen dataclass validated by arena_sim.params) and
     ``needs_obstacles = True`` if they read ground-truth ``obs.obstacles``.
     ``self.failures`` counts solver failures answered with a safe fallback command.
+    Planners that keep clear of scan hits name their margin parameter in ``margin_param``;
+    ``keep_out`` is then robot radius + that margin, so it follows params/robot.yaml.
     """
 
     name: ClassVar[str] = ""
     Params: ClassVar[type] = NoParams
     needs_obstacles: ClassVar[bool] = False
+    margin_param: ClassVar[str] = ""
 
     def __init__(self, robot: RobotParams, params: Any = None):
         self.robot = robot
         self.params = params if params is not None else self.Params()
         self.failures = 0
+
+    @property
+    def keep_out(self) -> float:
+        """Robot radius + the ``margin_param`` margin: the distance from the robot's centre that
+        the planner keeps from every scan hit [m]."""
+        if not self.margin_param:
+            raise AttributeError(f"planner '{self.name}' keeps no margin from scan hits")
+        return self.robot.radius + getattr(self.params, self.margin_param)
 
     def reset(self) -> None:
         """Forget per-episode state (warm starts, memory)."""

@@ -148,13 +148,8 @@ def thin_points(pts: np.ndarray, cell: float) -> np.ndarray:
 class DWAPlanner(LocalPlanner):
     """Sampling-based DWA; see the module docstring. Commands stay inside the dynamic window."""
 
+    margin_param = "safety_margin"  # keep_out = robot radius + this
     Params = DWAParams
-
-    @property
-    def keep_out(self) -> float:
-        """Robot radius (params/robot.yaml) + safety_margin: the distance from the robot's centre that
-        the planner keeps from every scan hit [m]."""
-        return self.robot.radius + self.params.safety_margin
 
     def __init__(self, robot, params=None):
         super().__init__(robot, params)

@@ -113,13 +113,8 @@ def plan_reference(plan: np.ndarray, xy: np.ndarray, spacing: float, n: int, hea
 class MPCPlanner(LocalPlanner):
     """CasADi MPC; see the module docstring. ``self.failures`` counts failed solves."""
 
+    margin_param = "safety_margin"  # keep_out = robot radius + this
     Params = MPCParams
-
-    @property
-    def keep_out(self) -> float:
-        """Robot radius (params/robot.yaml) + safety_margin: the distance from the robot's centre that
-        the planner keeps from every scan hit [m]."""
-        return self.robot.radius + self.params.safety_margin
 
     def __init__(self, robot, params=None):
         super().__init__(robot, params)

@@ -90,13 +90,8 @@ def _wrap(a):
 class TEBPlanner(LocalPlanner):
     """Timed Elastic Band; see the module docstring."""
 
+    margin_param = "min_obstacle_dist"  # keep_out = robot radius + this
     Params = TEBParams
-
-    @property
-    def keep_out(self) -> float:
-        """Robot radius (params/robot.yaml) + min_obstacle_dist: the distance from the robot's centre that
-        the planner keeps from every scan hit [m]."""
-        return self.robot.radius + self.params.min_obstacle_dist
 
     def __init__(self, robot, params=None):
         super().__init__(robot, params)
