@@ -73,6 +73,15 @@ def _no_nan(x):
     return None if isinstance(x, float) and math.isnan(x) else x
 
 
+def read_parameters(node, cli_args=None) -> EvaluatorParams:
+    """The evaluator's parameters, validated; ``node`` is the node or a ``FileParameters``
+    (bringup checks the files before any node starts)."""
+    path = node_params_file(NODE_NAME, PARAMS_FILE, cli_args)
+    overrides = core_parameters(node, ())
+    with errors_named(path, core_source(path, NODE_NAME, overrides)):
+        return load_params(EvaluatorParams, path, NODE_NAME, overrides)
+
+
 class EvaluatorNode(Node):
     """See the module docstring. ``written`` counts rows written by this node, ``skipped`` the
     episodes that were already in out_dir (resume) or arrived twice."""
@@ -80,10 +89,7 @@ class EvaluatorNode(Node):
     def __init__(self, **node_kwargs):
         node_kwargs.setdefault("automatically_declare_parameters_from_overrides", True)
         super().__init__(NODE_NAME, **node_kwargs)
-        path = node_params_file(NODE_NAME, PARAMS_FILE, node_kwargs.get("cli_args"))
-        overrides = core_parameters(self, ())
-        with errors_named(path, core_source(path, NODE_NAME, overrides)):
-            self.params = load_params(EvaluatorParams, path, NODE_NAME, overrides)
+        self.params = read_parameters(self, node_kwargs.get("cli_args"))
         p = self.params
         self.key = CellKey(p.planner, p.map, p.obstacles, p.speed, p.seed)
         self.writer = ResultsWriter(p.out_dir, [self.key], resume=p.resume)

@@ -44,6 +44,22 @@ from arena_sim.types import ROBOT_PARAMS_FILE, Observation, RobotParams
 NODE_NAME = PARAMS_NODE  # "global_planner"
 
 
+NODE_KEYS = ("robot_params", "scan_buffer", "scan_wait_s")
+
+
+def read_parameters(node, cli_args=None) -> tuple[RobotParams, int, float, AStarParams]:
+    """(robot, scan_buffer, scan_wait_s, A* parameters) from a node's parameters, validated;
+    ``node`` is the node or a ``FileParameters`` (bringup checks the files before any node starts)."""
+    source = params_source(NODE_NAME, cli_args)
+    robot = RobotParams.load(node_parameter(node, "robot_params", str(ROBOT_PARAMS_FILE), source))
+    buffer_size = node_parameter(node, "scan_buffer", 32, source)
+    scan_wait_s = node_parameter(node, "scan_wait_s", 5.0, source)
+    path = node_params_file(NODE_NAME, PARAMS_FILE, cli_args)
+    overrides = core_parameters(node, NODE_KEYS)
+    with errors_named(path, core_source(path, NODE_NAME, overrides)):
+        return robot, buffer_size, scan_wait_s, load_params(AStarParams, path, NODE_NAME, overrides)
+
+
 class GlobalPlannerNode(Node):
     """Serves GetPlan with ``AStarPlanner`` (see module docstring).
 
@@ -51,20 +67,13 @@ class GlobalPlannerNode(Node):
     plan, ``scanless`` plans made without their scan.
     """
 
-    NODE_KEYS = ("robot_params", "scan_buffer", "scan_wait_s")
+    NODE_KEYS = NODE_KEYS
 
     def __init__(self, **node_kwargs):
         node_kwargs.setdefault("automatically_declare_parameters_from_overrides", True)
         super().__init__(NODE_NAME, **node_kwargs)
-        cli_args = node_kwargs.get("cli_args")
-        source = params_source(NODE_NAME, cli_args)
-        robot = RobotParams.load(node_parameter(self, "robot_params", str(ROBOT_PARAMS_FILE), source))
-        self._buffer_size = max(1, node_parameter(self, "scan_buffer", 32, source))
-        self._scan_wait_s = node_parameter(self, "scan_wait_s", 5.0, source)
-        path = node_params_file(NODE_NAME, PARAMS_FILE, cli_args)
-        overrides = core_parameters(self, self.NODE_KEYS)
-        with errors_named(path, core_source(path, NODE_NAME, overrides)):
-            params = load_params(AStarParams, path, NODE_NAME, overrides)
+        robot, buffer_size, self._scan_wait_s, params = read_parameters(self, node_kwargs.get("cli_args"))
+        self._buffer_size = max(1, buffer_size)
         self.planner = AStarPlanner(robot, params)
 
         self.world = None

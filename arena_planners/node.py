@@ -32,7 +32,7 @@ from collections import OrderedDict
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from arena_planners.base import make_planner, params_file
+from arena_planners.base import LocalPlanner, make_planner, params_file
 from arena_sim import codec
 from arena_sim.node_toolkit import (LockstepAnswers, core_parameters, core_source, errors_named, node_parameter,
                                     node_params_file, params_source, run_node, step_publisher, step_subscription)
@@ -48,6 +48,25 @@ _VALIDATE = {"odom": codec.decode_odom, "scan": codec.decode_scan, "subgoal": co
 
 
 # --- the node --------------------------------------------------------------------------
+NODE_KEYS = ("planner", "robot_params", "answer_cache")
+
+
+def read_parameters(node, cli_args=None) -> tuple[str, int, LocalPlanner]:
+    """(planner name, answer_cache, the planner built) from a node's parameters, validated;
+    ``node`` is the node or a ``FileParameters`` (bringup checks the files before any node starts)."""
+    source = params_source(NODE_NAME, cli_args)
+    name = node_parameter(node, "planner", "dwa", source)
+    robot_path = node_parameter(node, "robot_params", str(ROBOT_PARAMS_FILE), source)
+    cache = node_parameter(node, "answer_cache", 8, source)
+    robot = RobotParams.load(robot_path)
+    # Defaults from params/<planner>.yaml (or the file the node was started with), then
+    # the node's parameters on top: the planner sees what headless mode reads.
+    path = node_params_file(NODE_NAME, params_file(name), cli_args)
+    overrides = core_parameters(node, NODE_KEYS)
+    with errors_named(path, core_source(path, NODE_NAME, overrides)):
+        return name, cache, make_planner(name, robot, path, overrides)
+
+
 class LocalPlannerNode(Node):
     """Hosts ``planner`` and answers each lockstep observation once (see module docstring).
 
@@ -55,22 +74,13 @@ class LocalPlannerNode(Node):
     ``dropped`` messages rejected as malformed or stale (for tests and diagnostics).
     """
 
-    NODE_KEYS = ("planner", "robot_params", "answer_cache")
+    NODE_KEYS = NODE_KEYS
 
     def __init__(self, **node_kwargs):
         node_kwargs.setdefault("automatically_declare_parameters_from_overrides", True)
         super().__init__(NODE_NAME, **node_kwargs)
-        source = params_source(NODE_NAME, node_kwargs.get("cli_args"))
-        name = node_parameter(self, "planner", "dwa", source)
-        robot_path = node_parameter(self, "robot_params", str(ROBOT_PARAMS_FILE), source)
-        self._book = LockstepAnswers(node_parameter(self, "answer_cache", 8, source))
-        robot = RobotParams.load(robot_path)
-        # Defaults from params/<planner>.yaml (or the file the node was started with), then
-        # the node's parameters on top: the planner sees what headless mode reads.
-        path = node_params_file(NODE_NAME, params_file(name), node_kwargs.get("cli_args"))
-        overrides = core_parameters(self, self.NODE_KEYS)
-        with errors_named(path, core_source(path, NODE_NAME, overrides)):
-            self.planner = make_planner(name, robot, path, overrides)
+        name, cache, self.planner = read_parameters(self, node_kwargs.get("cli_args"))
+        self._book = LockstepAnswers(cache)
         self._required = ("odom", "scan", "subgoal", "local_plan") + (
             ("obstacles",) if self.planner.needs_obstacles else ())
 

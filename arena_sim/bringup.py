@@ -24,8 +24,9 @@ OUT/logs/<node>.log; rclpy's own logs go to OUT/logs (ROS_LOG_DIR).
 
 Ctrl-C is forwarded once as SIGINT to every node, then escalated (SIGINT, SIGTERM,
 SIGKILL) for nodes that do not stop; a second Ctrl-C escalates at once.
-Exit codes: 0 suite finished and evaluated, 1 a node failed (named), 2 bad options
-(one line, nothing started), 130 interrupted.
+Every node's parameters (its files and the ``-p`` values above) are read with the node's own
+reader before any node starts. Exit codes: 0 suite finished and evaluated, 1 a node failed
+(named), 2 bad options or parameters (one line, nothing started), 130 interrupted.
 """
 from __future__ import annotations
 
@@ -224,6 +225,20 @@ def plan_nodes(args, n_obstacles: int, speed: float) -> list[NodeSpec]:
     return [simulator] + others
 
 
+def preflight(specs: list[NodeSpec]) -> None:
+    """Read every node's parameters with that node's own reader (its module's
+    ``read_parameters``), from the files and ``-p`` values it is about to be started with: a bad
+    file or override is one line and exit 2 here, not a graph that fails seconds later."""
+    from arena_sim.node_toolkit import FileParameters
+
+    for spec in specs:
+        reader = getattr(importlib.import_module(spec.module), "read_parameters", None)
+        if reader is None:  # a node of someone else's: it checks its parameters when it starts
+            continue
+        command = node_command(spec)
+        reader(FileParameters(spec.name, spec.params_files, spec.params), command[command.index("--ros-args"):])
+
+
 class Launcher:
     """Runs the children, pumps their output, watches them, stops them with escalation."""
 
@@ -334,6 +349,12 @@ def _run(args, launcher: Launcher) -> int:
     if args.out is None:
         args.out = Path("results") / f"ros_{Path(str(args.map)).stem}_{args.planner}_{time.strftime('%Y%m%d-%H%M%S')}"
     args.out = args.out.resolve()
+    try:
+        specs = plan_nodes(args, n_obstacles, speed)
+        preflight(specs)
+    except ArenaError as e:  # e.g. an unreadable episodes.csv to resume, a bad parameter file
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_USAGE
     log_dir = args.out / "logs"
     try:
         log_dir.mkdir(parents=True, exist_ok=True)
@@ -348,11 +369,6 @@ def _run(args, launcher: Launcher) -> int:
     launcher.env.setdefault("RMW_FASTRTPS_PUBLICATION_MODE", "SYNCHRONOUS")
     launcher.env[LAUNCHER_PID_ENV] = str(os.getpid())
     launcher.log_dir = log_dir
-    try:
-        specs = plan_nodes(args, n_obstacles, speed)
-    except ArenaError as e:  # e.g. an unreadable episodes.csv to resume
-        print(f"error: {e}", file=sys.stderr)
-        return EXIT_USAGE
     skipped = specs[0].params.get("skip_episodes", [])
     mode = "lockstep" if args.real_time_factor is None else f"real time x{args.real_time_factor:g}"
     print(f"arena bringup: {args.episodes} episode(s) of {scenario.name} on {args.map}, planner {args.planner}, "

@@ -119,6 +119,17 @@ def split_parameters(values: dict, source: str):
     return from_mapping(SimNodeParams, node_map, source), from_mapping(SimParams, core_map, source)
 
 
+def read_parameters(node, cli_args=None, argv=None):
+    """(SimNodeParams, SimParams) from a node's parameters, validated; ``node`` is the node or a
+    ``FileParameters`` (bringup checks the files before any node starts)."""
+    source = ", ".join(params_files(cli_args, argv)) or "simulator parameters"
+    values = {name: p.value for name, p in node.get_parameters_by_prefix("").items()}
+    if values.get("use_sim_time"):
+        raise ConfigError(f"{source}: key 'use_sim_time' must be false for the simulator (it publishes /clock "
+                          "and its own timers run on wall time)")
+    return split_parameters(values, source)
+
+
 class SimulatorNode(Node):
     """See the module docstring. Read-only after the run: ``finished``, ``error``, ``steps``,
     ``resends``, ``dropped`` (commands with another stamp or malformed), ``episodes_done``."""
@@ -129,12 +140,7 @@ class SimulatorNode(Node):
             super().__init__(NODE_NAME, **node_kwargs)
         except ValueError as e:  # rclpy cannot type an empty list parameter
             raise ConfigError(f"simulator parameters: {e} (omit a key instead of giving it an empty list)") from None
-        source = ", ".join(params_files(node_kwargs.get("cli_args"), argv)) or "simulator parameters"
-        values = {name: p.value for name, p in self.get_parameters_by_prefix("").items()}
-        if values.get("use_sim_time"):
-            raise ConfigError(f"{source}: key 'use_sim_time' must be false for the simulator (it publishes /clock "
-                              "and its own timers run on wall time)")
-        self.cfg, sim_params = split_parameters(values, source)
+        self.cfg, sim_params = read_parameters(self, node_kwargs.get("cli_args"), argv)
         cfg = self.cfg
 
         from arena_sim.scenario import resolve_scenario

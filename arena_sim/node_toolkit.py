@@ -4,7 +4,8 @@ of the simulator or above it).
 - parameters: ``node_params_file`` (the ``--params-file`` holding a node's section, else its
   shipped file), ``core_parameters`` (the node's parameters that belong to its core),
   ``node_parameter`` (a node-only key, type-checked), ``params_source`` / ``core_source`` /
-  ``errors_named`` (error messages that name where a value came from);
+  ``errors_named`` (error messages that name where a value came from), ``FileParameters``
+  (the same readers run on parameter files, before a node exists);
 - per-step topics without rclpy's default QoS event handlers (``step_subscription``,
   ``step_publisher``);
 - ``LockstepAnswers``: the bookkeeping of a node that answers each lockstep stamp once;
@@ -19,6 +20,7 @@ import sys
 from collections import OrderedDict
 from contextlib import contextmanager
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, Iterable
 
 import rclpy
@@ -82,6 +84,37 @@ def errors_named(path: Path, source: str):
     except ConfigError as e:
         msg = str(e)
         raise ConfigError(source + msg[len(str(path)):] if msg.startswith(str(path)) else msg) from None
+
+
+class FileParameters:
+    """A node's parameters as rclpy hands them over (its sections of the ``--params-file``s in
+    order, then the ``-p`` values), without a node: it answers the four calls the parameter
+    readers make, so bringup checks every file and override with the nodes' own readers
+    before any node starts."""
+
+    def __init__(self, node_name: str, files: Iterable[str | Path], values: dict):
+        sources = [(str(f), node_section(f, node_name)) for f in files
+                   if isinstance(data := read_yaml(f, "parameter file"), dict) and node_name in data]
+        merged: dict[str, Any] = {}
+        for where, section in sources + [(f"{node_name} -p", values)]:
+            for key, value in section.items():
+                if isinstance(value, (list, tuple)) and not value:  # rclpy cannot declare it (no type)
+                    raise ConfigError(f"{where}: key '{key}' is an empty list, which a ROS 2 parameter cannot "
+                                      "type (omit the key instead)")
+            merged.update(section)
+        self._values = merged
+
+    def has_parameter(self, name: str) -> bool:
+        return name in self._values
+
+    def declare_parameter(self, name: str, value: Any) -> None:
+        self._values.setdefault(name, value)
+
+    def get_parameter(self, name: str) -> SimpleNamespace:
+        return SimpleNamespace(value=self._values[name])
+
+    def get_parameters_by_prefix(self, prefix: str) -> dict[str, SimpleNamespace]:
+        return {k: SimpleNamespace(value=v) for k, v in self._values.items() if k.startswith(prefix)}
 
 
 def _plain(value: Any) -> Any:

@@ -65,22 +65,32 @@ class _PlanRequest:
     sent_at: int = 0  # wall ns
 
 
+NODE_KEYS = ("plan_retry_s", "answer_cache")
+
+
+def read_parameters(node, cli_args=None) -> tuple[float, int, WaypointParams]:
+    """(plan_retry_s, answer_cache, core parameters) from a node's parameters, validated;
+    ``node`` is the node or a ``FileParameters`` (bringup checks the files before any node starts)."""
+    source = params_source(NODE_NAME, cli_args)
+    retry_s = node_parameter(node, "plan_retry_s", 1.0, source)
+    cache = node_parameter(node, "answer_cache", 8, source)
+    path = node_params_file(NODE_NAME, PARAMS_FILE, cli_args)
+    overrides = core_parameters(node, NODE_KEYS)
+    with errors_named(path, core_source(path, NODE_NAME, overrides)):
+        return retry_s, cache, load_params(WaypointParams, path, NODE_NAME, overrides)
+
+
 class WaypointNode(Node):
     """See the module docstring. Counters: ``answered``, ``resent``, ``replans``, ``plan_failures``."""
 
-    NODE_KEYS = ("plan_retry_s", "answer_cache")
+    NODE_KEYS = NODE_KEYS
 
     def __init__(self, **node_kwargs):
         node_kwargs.setdefault("automatically_declare_parameters_from_overrides", True)
         super().__init__(NODE_NAME, **node_kwargs)
-        cli_args = node_kwargs.get("cli_args")
-        source = params_source(NODE_NAME, cli_args)
-        self._retry_ns = int(node_parameter(self, "plan_retry_s", 1.0, source) * 1e9)
-        self._book = LockstepAnswers(node_parameter(self, "answer_cache", 8, source))
-        path = node_params_file(NODE_NAME, PARAMS_FILE, cli_args)
-        overrides = core_parameters(self, self.NODE_KEYS)
-        with errors_named(path, core_source(path, NODE_NAME, overrides)):
-            params = load_params(WaypointParams, path, NODE_NAME, overrides)
+        retry_s, cache, params = read_parameters(self, node_kwargs.get("cli_args"))
+        self._retry_ns = int(retry_s * 1e9)
+        self._book = LockstepAnswers(cache)
         self.wg = WaypointGenerator(params)
 
         self._goal: np.ndarray | None = None

@@ -30,6 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
     (["--planner-param", "model_path"], "expected KEY=VALUE"),
     (["--planner", "drl", "--planner-param", "warp_factor=9"], "warp_factor"),
     (["--planner", "none", "--planner-param", "num_threads=2"], "--planner-param needs a --planner"),
+    (["--planner", "drl", "--planner-param", "model_path=/nonexistent/model.pt"], "/nonexistent/model.pt"),
 ])
 def test_bad_options_are_one_line_errors(capsys, tmp_path, args, match):
     rc = bringup.main(args + ["--out", str(tmp_path / "out")] if "--resume" not in args else args)
@@ -37,6 +38,37 @@ def test_bad_options_are_one_line_errors(capsys, tmp_path, args, match):
     assert rc == 2
     assert err.startswith("error:") and match in err and err.count("\n") == 1 and "Traceback" not in err
     assert not (tmp_path / "out").exists()  # nothing was started
+
+
+@pytest.mark.parametrize("file, line, match", [
+    ("waypoint.yaml", "    d_ahead: far\n", "key 'd_ahead' = 'far' must be of type float"),
+    ("waypoint.yaml", "    answer_cache: 2.5\n", "key 'answer_cache' = 2.5 must be of type int"),
+    ("global_planner.yaml", "    smoothing: 3\n", "key 'smoothing' = 3 must be of type bool"),
+    ("global_planner.yaml", "    robot_params: /nonexistent/robot.yaml\n", "/nonexistent/robot.yaml"),
+    ("evaluator.yaml", "    colour: red\n", "unknown key 'colour'"),
+    ("simulator_node.yaml", "    resend_s: soon\n", "key 'resend_s' = 'soon' must be of type float"),
+    ("simulator_node.yaml", "    reset_services: []\n", "empty list"),
+    ("dwa.yaml", "    v_samples: -1\n", "key 'v_samples' = -1 out of range"),
+])
+def test_bad_parameter_files_are_refused_before_any_node_starts(capsys, tmp_path, monkeypatch, file, line, match):
+    # A copy of params/ with one line added to one file's section (a later duplicate key wins in YAML).
+    params = tmp_path / "params"
+    params.mkdir()
+    for f in (ROOT / "params").glob("*.yaml"):
+        (params / f.name).write_text(f.read_text() + (line if f.name == file else ""))
+    monkeypatch.setattr(bringup, "PARAMS_DIR", params)
+    monkeypatch.setattr(bringup.Launcher, "start", lambda *a: pytest.fail("a node was started"))
+    rc = bringup.main(["--map", "empty", "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    assert err.startswith("error:") and match in err and err.count("\n") == 1 and "Traceback" not in err
+    assert file in err or match.startswith("/nonexistent")  # the file is named
+    assert not (tmp_path / "out").exists()
+
+
+def test_preflight_reads_the_shipped_files_as_the_nodes_do(tmp_path):
+    args = bringup.build_parser().parse_args(["--map", "empty", "--planner", "drl", "--out", str(tmp_path)])
+    bringup.preflight(bringup.plan_nodes(args, 3, 0.1))  # no error for the shipped files and the launcher's -p
 
 
 def test_unknown_option_and_existing_results(capsys, tmp_path):
