@@ -5,6 +5,8 @@ import argparse
 import signal
 import sys
 
+from arena_sim.errors import one_line
+
 EXIT_USAGE = 2  # bad input (ArenaError, bad arguments): one line on stderr
 EXIT_INTERRUPTED = 130  # Ctrl-C, as a shell reports SIGINT
 
@@ -13,12 +15,12 @@ class Parser(argparse.ArgumentParser):
     """argparse, but a bad argument is one line (``error: ...``) and exit 2, like an ArenaError."""
 
     def error(self, message):  # noqa: D401 - argparse's hook
-        print(f"error: {message} (see {self.prog} --help)", file=sys.stderr)
+        print(f"error: {one_line(message)} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(EXIT_USAGE)
 
 
 def fail(message: str) -> int:
-    print(f"error: {message}", file=sys.stderr)
+    print(f"error: {one_line(message)}", file=sys.stderr)
     return EXIT_USAGE
 
 

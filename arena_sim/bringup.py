@@ -44,7 +44,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from arena_sim.errors import ArenaError, ConfigError
+from arena_sim.errors import ArenaError, ConfigError, one_line
 from arena_sim.node_start import LAUNCHER_PID_ENV
 from arena_sim.params import PARAMS_DIR, parse_param_overrides
 
@@ -83,7 +83,7 @@ class Child:
 
 class Parser(argparse.ArgumentParser):
     def error(self, message):  # one line and exit 2, like an ArenaError
-        print(f"error: {message} (see {self.prog} --help)", file=sys.stderr)
+        print(f"error: {one_line(message)} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(EXIT_USAGE)
 
 
@@ -273,7 +273,7 @@ class Launcher:
                 child.tail.append(line)
                 log.write(line)
                 log.flush()
-                self.say(prefix + line.rstrip("\n"))
+                self.say(prefix + one_line(line))
 
     def say(self, text: str) -> None:
         with self._print_lock:
@@ -341,7 +341,7 @@ def _run(args, launcher: Launcher) -> int:
         _world, scenario = resolve_scenario(args.map, scenario=args.scenario, obstacles=args.obstacles,
                                             speed=args.speed, robot=RobotParams.load())
     except ArenaError as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"error: {one_line(e)}", file=sys.stderr)
         return EXIT_USAGE
     # The evaluator files rows under the cell as headless mode does (arena_eval.cell.CellRunner).
     n_obstacles = args.obstacles if args.obstacles is not None else scenario.n_obstacles
@@ -353,13 +353,13 @@ def _run(args, launcher: Launcher) -> int:
         specs = plan_nodes(args, n_obstacles, speed)
         preflight(specs)
     except ArenaError as e:  # e.g. an unreadable episodes.csv to resume, a bad parameter file
-        print(f"error: {e}", file=sys.stderr)
+        print(f"error: {one_line(e)}", file=sys.stderr)
         return EXIT_USAGE
     log_dir = args.out / "logs"
     try:
         log_dir.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        print(f"error: --out {args.out}: cannot create it: {e.strerror}", file=sys.stderr)
+        print(f"error: {one_line(f'--out {args.out}: cannot create it: {e.strerror}')}", file=sys.stderr)
         return EXIT_USAGE
     domain_id = args.domain_id if args.domain_id is not None else _default_domain_id()
     launcher.env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_LOG_DIR=str(log_dir), PYTHONUNBUFFERED="1",
@@ -391,7 +391,7 @@ def _run(args, launcher: Launcher) -> int:
     rc, message = _watch(launcher, args.out / "summary.csv", t_start)
     launcher.stop()
     if message:
-        print(message, file=sys.stderr if rc else sys.stdout, flush=True)
+        print(one_line(message), file=sys.stderr if rc else sys.stdout, flush=True)
     return rc
 
 

@@ -23,3 +23,12 @@ class ScenarioError(ArenaError):
 
 class PlanningError(ArenaError):
     """A goal cannot be reached (no path in the inflated grid)."""
+
+
+def one_line(text: object) -> str:
+    """``text`` as one line of printable characters, as every entry point prints its errors:
+    line breaks become spaces, and control characters echoed from input (a terminal's escape
+    sequences in a file name or a YAML value) are shown escaped (``\\x1b``), never acted on."""
+    lines = (ln.strip() for ln in str(text).splitlines())
+    joined = " ".join(ln for ln in lines if ln)
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in joined)

@@ -45,7 +45,7 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from arena_sim import codec
-from arena_sim.errors import ConfigError
+from arena_sim.errors import ConfigError, one_line
 from arena_sim.events import suite_end_event
 from arena_sim.node_toolkit import ROS_PARAMS, params_files, run_node
 from arena_sim.params import PARAMS_DIR, from_mapping, node_section, param
@@ -410,7 +410,7 @@ class SimulatorNode(Node):
 def _finish(node: SimulatorNode) -> int:
     rc = 0
     if node.error is not None:
-        print(f"error: {node.error}", file=sys.stderr)
+        print(f"error: {one_line(node.error)}", file=sys.stderr)
         rc = 1
     if node.finished and not node.flush_events():
         node.get_logger().warn("not every subscriber acknowledged the events within 10 s")

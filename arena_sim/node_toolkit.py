@@ -30,7 +30,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from arena_sim import codec
-from arena_sim.errors import ArenaError, ConfigError
+from arena_sim.errors import ArenaError, ConfigError, one_line
 from arena_sim.params import node_section, read_yaml
 
 # Parameters rclpy declares itself; never passed to a core.
@@ -252,7 +252,7 @@ def run_node(make_node, argv: list[str] | None = None, executor="events", done=N
         if finish is not None:
             rc = finish(node)
     except ArenaError as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"error: {one_line(e)}", file=sys.stderr)
         rc = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

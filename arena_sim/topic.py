@@ -23,7 +23,7 @@ import signal
 import sys
 import time
 
-from arena_sim.errors import ArenaError
+from arena_sim.errors import ArenaError, one_line
 
 
 def resolve_type(type_name: str) -> type:
@@ -263,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
         tool = _Tool(args.domain_id)
         return {"list": cmd_list, "echo": cmd_echo, "hz": cmd_hz}[args.command](tool, args)
     except ArenaError as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"error: {one_line(e)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         return 0

@@ -10,7 +10,7 @@ from arena_sim.params import REPO_ROOT
 
 def one_line_error(capsys, fragment):
     err = capsys.readouterr().err.strip()
-    assert "Traceback" not in err
+    assert "Traceback" not in err and "\x1b" not in err
     assert len(err.splitlines()) == 1, err
     assert err.startswith("error: ") and fragment in err, err
     return err
@@ -42,6 +42,7 @@ BASE = ["--episodes", "1", "--obstacles", "1", "--speed", "0.1"]
      + BASE, "waypoint mode given twice"),
     (["--map", "empty", "--planner", "dwa", "--resume"], "--resume needs --out"),
     (["--planner", "dwa"], "--map"),
+    (["--map", "\x1b[31mred", "--planner", "dwa"], "map '\\x1b[31mred'"),  # shown, not acted on
 ])
 def test_run_bad_input(capsys, argv, fragment):
     with pytest.raises(SystemExit) as e:
@@ -55,6 +56,7 @@ def test_run_bad_input(capsys, argv, fragment):
     ("name: s\nstart: [1.0, 2.0, 0.0]\ngoal: [20.0, 20.0]\nobstacles: [{count: -3}]\n", "count"),
     ("name: s\nstart: [-5.0, 2.0, 0.0]\ngoal: [20.0, 20.0]\n", "start"),
     ("name: s\nstart: random\ngoal: random\nteleport: true\n", "teleport"),
+    ("name: \"\x1b[2Jboom\"\n", "unacceptable character"),  # PyYAML's message has two lines
 ])
 def test_run_bad_scenario(tmp_path, capsys, text, fragment):
     f = tmp_path / "bad_scenario.yaml"

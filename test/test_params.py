@@ -104,3 +104,11 @@ def test_parameter_files_read_exponent_floats_as_numbers(tmp_path):
         load_params(Demo, write(tmp_path, "demo:\n  ros__parameters:\n    gain: 1e3\n"), "demo")
     with pytest.raises(ConfigError, match="must be one of"):  # a quoted exponent stays a string
         load_params(Demo, write(tmp_path, "demo:\n  ros__parameters:\n    mode: '1e3'\n"), "demo")
+
+
+def test_one_line_shows_control_characters_and_joins_lines():
+    from arena_sim.errors import one_line
+    assert one_line("map '\x1b[31mred'") == "map '\\x1b[31mred'"
+    assert one_line("bad YAML: character\n  in \"f.yaml\", line 3\n") == 'bad YAML: character in "f.yaml", line 3'
+    assert one_line("tab\there\x07") == "tab\\there\\x07"
+    assert one_line(ValueError("plain")) == "plain"

@@ -19,6 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.mark.parametrize("args, match", [
     (["--map", "nosuchmap"], "nosuchmap"),
+    (["--map", "\x1b[31mred"], "map '\\x1b[31mred'"),  # an escape sequence is shown, not acted on
     (["--planner", "nosuch"], "--planner 'nosuch' is not a registered local planner"),
     (["--episodes", "0"], "--episodes = 0 must be >= 1"),
     (["--seed", "-3"], "--seed = -3 must be >= 0"),

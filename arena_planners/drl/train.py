@@ -34,7 +34,7 @@ from arena_planners.drl.ppo import PPO, PPOParams
 from arena_planners.drl.reward import RewardParams
 from arena_planners.training.curriculum import Curriculum, CurriculumParams
 from arena_planners.training.worlds import WorldParams
-from arena_sim.errors import ArenaError, ConfigError
+from arena_sim.errors import ArenaError, ConfigError, one_line
 from arena_sim.params import PARAMS_DIR, from_mapping, param, parse_scalar, read_yaml, to_mapping
 from arena_sim.types import RobotParams
 
@@ -431,7 +431,7 @@ def main(argv=None) -> int:
             cfg = load_config(args.config, overrides)
         last = train(cfg, Path(args.out), resume=args.resume, progress=not args.no_progress)
     except ArenaError as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"error: {one_line(e)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"\ninterrupted: {Path(args.out)} keeps the last checkpoint; continue with --resume --out {args.out}",
