@@ -10,10 +10,12 @@ that every column of every row is equal.
 from __future__ import annotations
 
 import csv
+import multiprocessing
 import os
 import signal
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pytest
@@ -50,11 +52,12 @@ obstacles:
 """
 
 
-def run_bringup(args: list[str], tmp: Path) -> subprocess.CompletedProcess:
+def run_bringup(args: list[str], tmp: Path, domain_id: int | None = None) -> subprocess.CompletedProcess:
     """Run the launcher with a wall timeout; on timeout Ctrl-C it, so that it stops its nodes
     (they lead their own sessions and would outlive a killed launcher)."""
     env = dict(os.environ, ROS_LOG_DIR=str(tmp / "ros_log"), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    cmd = [sys.executable, "-m", "arena_sim.bringup", "--domain-id", str(fresh_domain_id())] + args
+    domain_id = fresh_domain_id() if domain_id is None else domain_id
+    cmd = [sys.executable, "-m", "arena_sim.bringup", "--domain-id", str(domain_id)] + args
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         out, err = proc.communicate(timeout=WALL_TIMEOUT_S)
@@ -135,6 +138,62 @@ def test_resumed_run_gives_the_uninterrupted_rows_and_simulates_only_the_missing
     assert "episode(s) 0 finished before: not simulated" in sim_log
     assert f"suite finished: {EPISODES - 1} episode(s)" in sim_log
     assert len(list((resumed / "trajectories").glob("*.json"))) == EPISODES
+
+
+def _suite_args(scenario: Path, seed: int, out: Path) -> list[str]:
+    return ["--map", "empty", "--scenario", str(scenario), "--planner", "dwa", "--episodes", str(EPISODES),
+            "--seed", str(seed), "--out", str(out)]
+
+
+def test_two_graphs_side_by_side_give_the_rows_of_each_alone(lockstep_run, tmp_path):
+    """Isolation: two bringups at once, on two domain ids, one with the fixture's seed and one
+    with another. Each gives the rows it gives alone (the fixture's run, and headless mode,
+    which equals a graph alone by the test above): no message crosses between the graphs."""
+    proc, out, scenario = lockstep_run
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
+    domain_a = fresh_domain_id()
+    domain_b = domain_a + 1 if domain_a < 229 else domain_a - 1
+    runs: dict[str, subprocess.CompletedProcess] = {}
+    jobs = [threading.Thread(target=lambda name=name, seed=seed, dom=dom: runs.__setitem__(
+                name, run_bringup(_suite_args(scenario, seed, tmp_path / name), tmp_path / name, dom)))
+            for name, seed, dom in (("a", SEED, domain_a), ("b", SEED + 1, domain_b))]
+    for job in jobs:
+        job.start()
+    for job in jobs:
+        job.join()
+    for name in ("a", "b"):
+        assert name in runs and runs[name].returncode == 0, runs.get(name)
+    assert read_rows(tmp_path / "a" / "episodes.csv") == read_rows(out / "episodes.csv")
+    alone = tmp_path / "b_headless"
+    run = subprocess.run([sys.executable, "-m", "arena_eval.run"] + _suite_args(scenario, SEED + 1, alone),
+                         cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert read_rows(tmp_path / "b" / "episodes.csv") == read_rows(alone / "episodes.csv")
+    assert read_rows(tmp_path / "b" / "episodes.csv") != read_rows(out / "episodes.csv")  # two suites, not one twice
+
+
+def _busy_loop() -> None:
+    while True:
+        pass
+
+
+def test_lockstep_rows_do_not_change_under_cpu_load(lockstep_run, tmp_path):
+    """Load: the same suite with a busy-loop process per core beside it gives the same rows;
+    lockstep waits for every answer, so a slow step is late, never different."""
+    proc, out, scenario = lockstep_run
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
+    ctx = multiprocessing.get_context("spawn")
+    hogs = [ctx.Process(target=_busy_loop, daemon=True) for _ in range(os.cpu_count() or 1)]
+    for hog in hogs:
+        hog.start()
+    try:
+        loaded = run_bringup(_suite_args(scenario, SEED, tmp_path / "loaded"), tmp_path)
+    finally:
+        for hog in hogs:
+            hog.kill()
+            hog.join(timeout=5)
+    assert loaded.returncode == 0, loaded.stdout[-4000:] + loaded.stderr[-2000:]
+    assert read_rows(tmp_path / "loaded" / "episodes.csv") == read_rows(out / "episodes.csv")
 
 
 def test_real_time_graph_reaches_the_goal(tmp_path):
