@@ -22,8 +22,9 @@ SUBNET) in domain ``--domain-id`` (default $ROS_DOMAIN_ID, else a free-looking r
 printed). Output of each node goes to the terminal prefixed with its name and to
 OUT/logs/<node>.log; rclpy's own logs go to OUT/logs (ROS_LOG_DIR).
 
-Ctrl-C is forwarded once as SIGINT to every node, then escalated (SIGINT, SIGTERM,
-SIGKILL) for nodes that do not stop; a second Ctrl-C escalates at once.
+Ctrl-C (or SIGTERM, SIGHUP) stops every node with SIGTERM, which each node handles as a
+Ctrl-C (and which, unlike SIGINT, ends a node still in its interpreter's start-up without a
+traceback), then SIGKILL for nodes that do not stop; a second Ctrl-C escalates at once.
 Every node's parameters (its files and the ``-p`` values above) are read with the node's own
 reader before any node starts. Exit codes: 0 suite finished and evaluated, 1 a node failed
 (named), 2 bad options or parameters (one line, nothing started), 130 interrupted.
@@ -49,8 +50,9 @@ from arena_sim.node_start import LAUNCHER_PID_ENV
 from arena_sim.params import PARAMS_DIR, parse_param_overrides
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
-# Stop escalation: (signal, seconds to wait for the nodes to exit).
-STOP_STAGES = ((signal.SIGINT, 5.0), (signal.SIGINT, 3.0), (signal.SIGTERM, 3.0), (signal.SIGKILL, 2.0))
+# Stop escalation: (signal, seconds to wait for the nodes to exit). SIGTERM, not SIGINT: in the
+# first ~0.1 s of a node's interpreter, before any handler of ours, SIGINT prints a traceback.
+STOP_STAGES = ((signal.SIGTERM, 5.0), (signal.SIGTERM, 3.0), (signal.SIGKILL, 2.0))
 EVALUATOR_FINISH_S = 60.0  # after suite_end, how long the evaluator may take to write summary.csv
 
 
@@ -286,7 +288,7 @@ class Launcher:
         return [c for c in self.children if c.proc.poll() is None]
 
     def stop(self) -> None:
-        """SIGINT every node once; escalate for the ones still running (a new Ctrl-C skips the wait)."""
+        """SIGTERM every node once; escalate for the ones still running (a new Ctrl-C skips the wait)."""
         for sig, wait_s in STOP_STAGES:
             running = self.alive()
             if not running:
@@ -385,6 +387,7 @@ def _run(args, launcher: Launcher) -> int:
               f"ROS_AUTOMATIC_DISCOVERY_RANGE={launcher.env['ROS_AUTOMATIC_DISCOVERY_RANGE']})", flush=True)
     t_start = time.time()
     if launcher.interrupts:
+        print("interrupted: no node was started", file=sys.stderr, flush=True)
         return EXIT_INTERRUPTED
     for spec in specs:
         launcher.start(spec)

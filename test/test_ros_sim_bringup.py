@@ -1,16 +1,15 @@
 """python -m arena_sim.bringup: bad options, a suite with --planner none and a test command node,
 Ctrl-C, and a dead node named."""
 import os
-import re
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
 import pytest
 
+from arena_eval.drill import BringupProcess, gone
 from arena_sim import bringup
 from ros_sim_harness import Harness, Peer, fresh_domain_id, short_scenario, wait_for
 
@@ -126,63 +125,19 @@ def test_parameter_values_stay_typed():
     assert bringup._ros_value(True) == "true" and bringup._ros_value(0.2) == "0.2" and bringup._ros_value(-1) == "-1"
 
 
-class Bringup:
-    """``python -m arena_sim.bringup`` as a child process, its output collected line by line."""
+class Bringup(BringupProcess):
+    """``python -m arena_sim.bringup --out TMP/run ARGS`` in a fresh domain, its output collected."""
 
     def __init__(self, tmp_path: Path, *args: str):
-        self.domain_id = fresh_domain_id()
         self.out = tmp_path / "run"
-        env = dict(os.environ, ROS_LOG_DIR=str(tmp_path / "ros_log"))
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "arena_sim.bringup", "--domain-id", str(self.domain_id), "--out", str(self.out),
-             *args], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        self.lines: list[str] = []
-        self._err: list[str] = []
-        # One reader per pipe (communicate() would race these readers for the same data).
-        self._readers = [threading.Thread(target=self._read, args=(pipe, sink), daemon=True)
-                         for pipe, sink in ((self.proc.stdout, self.lines), (self.proc.stderr, self._err))]
-        for t in self._readers:
-            t.start()
-
-    @staticmethod
-    def _read(pipe, sink):
-        for line in pipe:
-            sink.append(line)
-
-    @property
-    def err(self) -> str:
-        return "".join(self._err)
-
-    def pids(self) -> dict[str, int]:
-        found = (re.match(r"\[bringup\] started (\S+) \(pid (\d+)\)", ln) for ln in list(self.lines))
-        return {m.group(1): int(m.group(2)) for m in found if m}
-
-    def has(self, text: str) -> bool:
-        return any(text in ln for ln in list(self.lines))
+        super().__init__(["--out", str(self.out), *args], fresh_domain_id(),
+                         env=dict(os.environ, ROS_LOG_DIR=str(tmp_path / "ros_log")))
 
     def wait(self, timeout: float) -> int:
-        try:
-            self.proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            self.proc.send_signal(signal.SIGINT)
-            self.proc.wait(timeout=30)
+        rc = super().wait(timeout)
+        if rc is None:
             raise AssertionError(f"bringup did not finish in {timeout} s:\n{''.join(self.lines[-30:])}")
-        for t in self._readers:
-            t.join(timeout=5)
-        return self.proc.returncode
-
-
-def gone(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return True
-    # A zombie of a dead child is not running either.
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().split()[2] == "Z"
-    except OSError:
-        return True
+        return rc
 
 
 def test_planner_none_runs_a_suite_driven_by_a_user_node(tmp_path, monkeypatch):
