@@ -1,11 +1,14 @@
-"""What every arena_eval command line shares: one-line errors, exit codes, the progress bar."""
+"""What every arena_eval command line (and the launcher) shares: one-line errors, exit codes, the
+episode options, the progress bar."""
 from __future__ import annotations
 
 import argparse
 import signal
 import sys
+from pathlib import Path
 
 from arena_sim.errors import one_line
+from arena_sim.scenario import DEFAULT_CELL
 
 EXIT_USAGE = 2  # bad input (ArenaError, bad arguments): one line on stderr
 EXIT_INTERRUPTED = 130  # Ctrl-C, as a shell reports SIGINT
@@ -17,6 +20,28 @@ class Parser(argparse.ArgumentParser):
     def error(self, message):  # noqa: D401 - argparse's hook
         print(f"error: {one_line(message)} (see {self.prog} --help)", file=sys.stderr)
         raise SystemExit(EXIT_USAGE)
+
+
+def add_episode_options(p: argparse.ArgumentParser, *, required: bool, planner_help: str, out_help: str) -> None:
+    """The options of a run of episodes, shared by ``arena_eval.run`` (``required``: --map and
+    --planner must be given) and ``arena_sim.bringup`` (defaults office and dwa)."""
+    default_map = None if required else "office"
+    default_planner = None if required else "dwa"
+    obstacles, speed = DEFAULT_CELL
+    p.add_argument("--map", required=required, default=default_map,
+                   help="shipped map name (office, empty) or a map_server YAML path"
+                        + ("" if required else f" (default {default_map})"))
+    p.add_argument("--planner", required=required, default=default_planner, help=planner_help)
+    p.add_argument("--planner-param", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one key of params/<planner>.yaml (repeatable), e.g. model_path=runs/NAME/model.pt")
+    p.add_argument("--scenario", help="scenario YAML (wins over the map's obstacles_<N>.yaml)")
+    p.add_argument("--obstacles", type=int, help=f"dynamic obstacles (default {obstacles}, or the --scenario's)")
+    p.add_argument("--speed", type=float, help=f"obstacle speed in m/s (default {speed}, or the --scenario's)")
+    p.add_argument("--episodes", type=int, default=20, help="episodes to run (default 20)")
+    p.add_argument("--seed", type=int, default=1, help="suite seed (default 1)")
+    p.add_argument("--cell-index", type=int, default=0, help="cell index in a suite grid, for its seeds (default 0)")
+    p.add_argument("--out", type=Path, help=out_help)
+    p.add_argument("--resume", action="store_true", help="continue the run in --out (finished episodes are kept)")
 
 
 def fail(message: str) -> int:

@@ -29,27 +29,18 @@ from arena_eval.results import ResultsWriter, episode_row, parse_row
 from arena_eval.tables import long_table
 from arena_sim.errors import ArenaError, ConfigError
 from arena_sim.params import parse_param_overrides
+from arena_sim.scenario import default_cell
 
 
 def build_parser() -> cli.Parser:
     p = cli.Parser(prog="python -m arena_eval.run", description=__doc__.split("\n\n")[0])
-    p.add_argument("--map", required=True, help="shipped map name (office, empty) or a map_server YAML path")
-    p.add_argument("--planner", required=True, help="local planner name (dwa, mpc, teb, drl, ...)")
-    p.add_argument("--obstacles", type=int, help="number of dynamic obstacles (default 10, or the --scenario's)")
-    p.add_argument("--speed", type=float, help="obstacle speed in m/s (default 0.2, or the --scenario's)")
-    p.add_argument("--episodes", type=int, default=20, help="episodes to run (default 20)")
-    p.add_argument("--seed", type=int, default=1, help="suite seed (default 1)")
-    p.add_argument("--cell-index", type=int, default=0, help="cell index in a suite grid, for its seeds (default 0)")
-    p.add_argument("--scenario", help="scenario YAML (wins over the shipped obstacles_<N>.yaml)")
+    cli.add_episode_options(p, required=True, planner_help="local planner name (dwa, mpc, teb, drl, ...)",
+                            out_help="results directory (episodes.csv, summary.csv, trajectories/)")
     p.add_argument("--waypoint-mode", choices=WAYPOINT_MODES, help="intermediate planner mode (default: params/waypoint.yaml)")
-    p.add_argument("--planner-param", action="append", default=[], metavar="KEY=VALUE",
-                   help="override one key of params/<planner>.yaml (repeatable), e.g. model_path=runs/NAME/model.pt")
     p.add_argument("--global-planner-param", action="append", default=[], metavar="KEY=VALUE",
                    help="override one key of params/global_planner.yaml (repeatable), e.g. obstacle_layer=false")
     p.add_argument("--waypoint-param", action="append", default=[], metavar="KEY=VALUE",
                    help="override one key of params/waypoint.yaml (repeatable), e.g. d_ahead=2.0")
-    p.add_argument("--out", type=Path, help="results directory (episodes.csv, summary.csv, trajectories/)")
-    p.add_argument("--resume", action="store_true", help="continue the run in --out, skipping finished episodes")
     return p
 
 
@@ -64,9 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.resume and args.out is None:
         return cli.fail("--resume needs --out DIR (the run to continue)")
-    if args.scenario is None:
-        args.obstacles = 10 if args.obstacles is None else args.obstacles
-        args.speed = 0.2 if args.speed is None else args.speed
+    args.obstacles, args.speed = default_cell(args.scenario, args.obstacles, args.speed)
     writer = None
     try:
         check_counts(episodes=(args.episodes, 1), seed=(args.seed, 0), cell_index=(args.cell_index, 0),

@@ -31,7 +31,6 @@ reader before any node starts. Exit codes: 0 suite finished and evaluated, 1 a n
 """
 from __future__ import annotations
 
-import argparse
 import collections
 import importlib.util
 import json
@@ -45,9 +44,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from arena_eval.cli import Parser, add_episode_options
 from arena_sim.errors import ArenaError, ConfigError, one_line
 from arena_sim.node_start import LAUNCHER_PID_ENV
 from arena_sim.params import PARAMS_DIR, parse_param_overrides
+from arena_sim.scenario import default_cell
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 # Stop escalation: (signal, seconds to wait for the nodes to exit). SIGTERM, not SIGINT: in the
@@ -83,26 +84,10 @@ class Child:
         return (errors or lines or ["(no output)"])[-1]
 
 
-class Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line and exit 2, like an ArenaError
-        print(f"error: {one_line(message)} (see {self.prog} --help)", file=sys.stderr)
-        raise SystemExit(EXIT_USAGE)
-
-
 def build_parser() -> Parser:
     p = Parser(prog="python -m arena_sim.bringup", description=__doc__.split("\n")[0])
-    p.add_argument("--map", default="office", help="shipped map name (office, empty) or a map_server YAML path")
-    p.add_argument("--scenario", help="scenario YAML (wins over the map's obstacles_<N>.yaml)")
-    p.add_argument("--planner", default="dwa", help="local planner name (dwa, ...) or 'none' for your own node")
-    p.add_argument("--planner-param", action="append", default=[], metavar="KEY=VALUE",
-                   help="override one key of params/<planner>.yaml (repeatable), e.g. model_path=runs/NAME/model.pt")
-    p.add_argument("--obstacles", type=int, help="dynamic obstacles (default 10, or the --scenario's)")
-    p.add_argument("--speed", type=float, help="obstacle speed in m/s (default 0.2, or the --scenario's)")
-    p.add_argument("--episodes", type=int, default=20, help="episodes to run (default 20)")
-    p.add_argument("--seed", type=int, default=1, help="suite seed (default 1)")
-    p.add_argument("--cell-index", type=int, default=0, help="cell index in a suite grid, for its seeds (default 0)")
-    p.add_argument("--out", type=Path, help="results directory (default results/ros_<map>_<planner>_<time>)")
-    p.add_argument("--resume", action="store_true", help="continue the run in --out (finished episodes are kept)")
+    add_episode_options(p, required=False, planner_help="local planner name (dwa, ...) or 'none' for your own node",
+                        out_help="results directory (default results/ros_<map>_<planner>_<time>)")
     p.add_argument("--real-time-factor", type=float,
                    help="step on a wall-clock timer at this many times real time (default: lockstep)")
     p.add_argument("--domain-id", type=int, help="ROS domain id (default $ROS_DOMAIN_ID, else random)")
@@ -332,9 +317,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args, launcher: Launcher) -> int:
-    if args.scenario is None:  # as the headless runner: 10 obstacles at 0.2 m/s by default
-        args.obstacles = 10 if args.obstacles is None else args.obstacles
-        args.speed = 0.2 if args.speed is None else args.speed
+    args.obstacles, args.speed = default_cell(args.scenario, args.obstacles, args.speed)
     try:
         check_options(args)
         from arena_sim.scenario import resolve_scenario

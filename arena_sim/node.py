@@ -143,16 +143,13 @@ class SimulatorNode(Node):
         self.cfg, sim_params = read_parameters(self, node_kwargs.get("cli_args"), argv)
         cfg = self.cfg
 
-        from arena_sim.scenario import resolve_scenario
+        from arena_sim.scenario import default_cell, resolve_scenario
         from arena_sim.simulation import Simulation
 
         self._episode_seed = episode_seed
         self.robot = RobotParams.load()
-        obstacles = None if cfg.obstacles < 0 else cfg.obstacles
-        speed = None if cfg.speed < 0 else cfg.speed
-        if not cfg.scenario:  # as the headless runner: 10 obstacles at 0.2 m/s by default
-            obstacles = 10 if obstacles is None else obstacles
-            speed = 0.2 if speed is None else speed
+        obstacles, speed = default_cell(cfg.scenario, None if cfg.obstacles < 0 else cfg.obstacles,
+                                        None if cfg.speed < 0 else cfg.speed)
         self.world, self.scenario = resolve_scenario(cfg.map, cfg.scenario or None, obstacles, speed, self.robot)
         self.sim = Simulation(self.world, self.scenario, self.robot, sim_params)
 

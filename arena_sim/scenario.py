@@ -323,6 +323,18 @@ def _at(mask: np.ndarray, world: World, xy: np.ndarray) -> bool:
 
 
 # --- choosing a scenario for a run -----------------------------------------------------------
+DEFAULT_CELL = (10, 0.2)  # (obstacles, speed m/s) of a run given neither a scenario nor a count/speed
+
+
+def default_cell(scenario, obstacles: int | None, speed: float | None) -> tuple[int | None, float | None]:
+    """The (obstacles, speed) a run uses: without a scenario file, the grid's middle cell
+    (``DEFAULT_CELL``) for what is not given; with one, what is given (None: the scenario's).
+    The headless runner, the launcher and the simulator node all start from this rule."""
+    if scenario:
+        return obstacles, speed
+    return (DEFAULT_CELL[0] if obstacles is None else obstacles, DEFAULT_CELL[1] if speed is None else speed)
+
+
 def scenario_dir(world: World) -> Path:
     """Where a map's scenarios live: ``<map folder>/scenarios``."""
     return Path(world.source).parent / "scenarios" if world.source else Path(".")
