@@ -82,7 +82,9 @@ def _heap_grow(keys, vals, size):
 @nb.njit(cache=True, error_model='numpy')
 def _heap_push(keys, vals, size, key, v):
     """4-ary min-heap insert (sift up with a hole); returns the new size. Four children per
-    node halve the depth of a binary heap, which pays in pops, the A* hot spot."""
+    node halve the depth of a binary heap, which pays in pops, the A* hot spot. Against numba's
+    heapq in the same search (``bench/astar_heap.py``): 1.22-1.26x faster on a 1000 x 1000
+    grid, equal on office (0.92-1.02x, within the noise)."""
     i = size
     while i > 0:
         p = (i - 1) >> 2
