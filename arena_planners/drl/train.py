@@ -261,16 +261,14 @@ def train(cfg: TrainConfig, out: Path, resume: bool = False, progress: bool = Tr
 
 
 def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, robot: RobotParams, init=None) -> dict:
+    """The training loop, in CleanRL's order: (re)start the worlds at a checkpoint boundary,
+    collect a rollout, update, log a CSV row, save. Set-up, resume, logging and saving are the
+    helpers below."""
     from arena_planners.training.env import REASONS, ArenaVectorEnv
 
     torch.set_num_threads(cfg.train.torch_threads)
-    out = Path(out)
-    ckpt_path, csv_path = out / "checkpoint.pt", out / "progress.csv"
-    if not resume and csv_path.exists():
-        raise ConfigError(f"{out}: already holds a training run (progress.csv); pass --resume or choose another --out")
-    if resume and not ckpt_path.is_file():
-        raise ConfigError(f"{ckpt_path}: no checkpoint to resume from")
-    out.mkdir(parents=True, exist_ok=True)
+    csv_path = out / "progress.csv"
+    _check_run_folder(out, resume)
     torch.manual_seed(cfg.train.seed)
     net = ActorCritic(network_config(cfg, robot))
     if init is not None:
@@ -287,53 +285,12 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, robot
         say[0](msg)
 
     curriculum = Curriculum(cfg.curriculum, log=log_change)
-    elapsed0 = 0.0
-    if resume:
-        state = torch.load(ckpt_path, map_location="cpu", weights_only=True)
-        if state.get("format") != CHECKPOINT_FORMAT:
-            raise ConfigError(f"{ckpt_path}: not a training checkpoint")
-        net.load_state_dict(state["model"]["state_dict"])
-        ppo.load_state_dict(state["ppo"])
-        curriculum.load_state_dict(state["curriculum"])
-        elapsed0 = float(state["elapsed_s"])
-        # Drop CSV rows written after the checkpoint: the resumed run writes them again.
-        with open(csv_path, newline="") as f:
-            rows = [r for r in csv.DictReader(f) if int(r["update"]) <= ppo.updates]
-        with open(csv_path, "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=CSV_FIELDS)
-            w.writeheader()
-            w.writerows(rows)
-        log(f"resumed from {ckpt_path} at update {ppo.updates} ({ppo.global_step} env steps)")
-        # A resume may change parameters (--set): record what changed from which update on.
-        # A key the run's config.yaml lacks (added to the trainer later) held its default.
-        old_cfg = read_yaml(out / "config.yaml") if (out / "config.yaml").is_file() else {}
-        new_cfg = yaml.safe_load(cfg.to_yaml())
-        defaults = yaml.safe_load(default_config().to_yaml())
-        changed = []
-        for sec, body in new_cfg.items():
-            old_sec = (old_cfg.get(sec) or {}).get("ros__parameters", {})
-            for k, v in body["ros__parameters"].items():
-                old = old_sec.get(k, defaults[sec]["ros__parameters"].get(k))
-                if old != v:
-                    changed.append(f"{sec}.{k}: {old!r} -> {v!r}")
-        if changed:
-            with open(out / "changes.log", "a", encoding="utf-8") as f:
-                f.write(f"from update {ppo.updates} ({ppo.global_step} env steps): {'; '.join(changed)}\n")
-            (out / "config.yaml").write_text(cfg.to_yaml(), encoding="utf-8")
-            log(f"changed on resume: {'; '.join(changed)}")
-    else:
-        (out / "config.yaml").write_text(cfg.to_yaml(), encoding="utf-8")
-        with open(csv_path, "w", newline="") as f:
-            csv.DictWriter(f, fieldnames=CSV_FIELDS).writeheader()
-
+    elapsed0 = _resume(cfg, out, net, ppo, curriculum, log) if resume else _start(cfg, out)
     envs = ArenaVectorEnv(cfg.ppo.num_worlds, cfg.env, cfg.worlds, cfg.reward, robot=robot)
     stats = EpisodeStats(cfg.ppo.num_worlds, curriculum, REASONS)
     total = cfg.ppo.total_steps
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=total, initial=min(ppo.global_step, total), unit="step", unit_scale=True,
-                   dynamic_ncols=True, file=sys.stderr)
+    bar = _progress_bar(total, ppo.global_step) if progress else None
+    if bar is not None:
         say[0] = bar.write
     t_start = time.perf_counter()
     last = {}
@@ -356,35 +313,16 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, robot
             timing = ppo.collect(envs, on_step=on_step)
             t1 = time.perf_counter()
             losses = ppo.update(progress=ppo.global_step / total)
-            dt = time.perf_counter() - t0
-            elapsed = elapsed0 + time.perf_counter() - t_start
-            std = net.actor_log_std.detach().exp().tolist()
-            row = {"update": ppo.updates, "env_steps": ppo.global_step, "time_s": round(elapsed, 2),
-                   "env_steps_per_s": round(cfg.ppo.batch_size / dt, 1), "env_time_s": round(timing["env_time"], 3),
-                   "update_time_s": round(time.perf_counter() - t1, 3), "stage": curriculum.index,
-                   **stats.summary(), "rolling_success": curriculum.success_rate(), **losses,
-                   "action_std_v": std[0], "action_std_w": std[1]}
-            with open(csv_path, "a", newline="") as f:
-                csv.DictWriter(f, fieldnames=CSV_FIELDS).writerow({k: _fmt(row[k]) for k in CSV_FIELDS})
+            row = _progress_row(cfg, net, ppo, curriculum, stats, losses, timing, t0, t1,
+                                elapsed0 + time.perf_counter() - t_start)
+            _append_row(csv_path, row)
             last = row
             if bar is not None:
                 bar.update(min(ppo.global_step, total) - bar.n)
                 bar.set_postfix(stage=curriculum.index, success=f"{row['success']:.2f}",
                                 sps=f"{row['env_steps_per_s']:.0f}", refresh=False)
             done = ppo.global_step >= total
-            meta = {"env_steps": ppo.global_step, "updates": ppo.updates, "stage": curriculum.index,
-                    "scan_size": cfg.env.scan_size, "seed": cfg.train.seed}
-            # The end of the run is kept too: a later --resume --total-steps overwrites model.pt.
-            if cfg.train.snapshot_every and (ppo.updates % cfg.train.snapshot_every == 0 or done):
-                save_model(out / "snapshots" / f"model_{ppo.updates:06d}.pt", net, meta)
-            if ppo.updates % cfg.train.checkpoint_every == 0 or done:
-                save_model(out / "model.pt", net, meta)
-                if ppo.updates % cfg.train.checkpoint_every == 0:
-                    ckpt = {"format": CHECKPOINT_FORMAT, "model": model_dict(net, meta), "ppo": ppo.state_dict(),
-                            "curriculum": curriculum.state_dict(), "elapsed_s": elapsed}
-                    tmp = ckpt_path.with_suffix(".tmp")
-                    torch.save(ckpt, tmp)
-                    os.replace(tmp, ckpt_path)  # never a half-written checkpoint
+            _save(cfg, out, net, ppo, curriculum, row["time_s_exact"], done)
             if ppo.updates % cfg.train.plot_every == 0 or done:
                 plot_learning_curve(csv_path, out / "learning_curve.png")
     finally:
@@ -392,7 +330,108 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, robot
             bar.close()
         log_file.close()
         envs.close()
+    last.pop("time_s_exact", None)
     return last
+
+
+# --- the loop's helpers -----------------------------------------------------------------
+def _check_run_folder(out: Path, resume: bool) -> None:
+    if not resume and (out / "progress.csv").exists():
+        raise ConfigError(f"{out}: already holds a training run (progress.csv); pass --resume or choose another --out")
+    if resume and not (out / "checkpoint.pt").is_file():
+        raise ConfigError(f"{out / 'checkpoint.pt'}: no checkpoint to resume from")
+    out.mkdir(parents=True, exist_ok=True)
+
+
+def _start(cfg: TrainConfig, out: Path) -> float:
+    """A new run: its config and an empty progress.csv. Returns the elapsed time so far (0)."""
+    (out / "config.yaml").write_text(cfg.to_yaml(), encoding="utf-8")
+    with open(out / "progress.csv", "w", newline="") as f:
+        csv.DictWriter(f, fieldnames=CSV_FIELDS).writeheader()
+    return 0.0
+
+
+def _resume(cfg: TrainConfig, out: Path, net, ppo: PPO, curriculum: Curriculum, log) -> float:
+    """Load checkpoint.pt into the network, PPO and curriculum; cut progress.csv back to it;
+    log what the resume's config changes. Returns the run's elapsed seconds at the checkpoint."""
+    ckpt_path, csv_path = out / "checkpoint.pt", out / "progress.csv"
+    state = torch.load(ckpt_path, map_location="cpu", weights_only=True)
+    if state.get("format") != CHECKPOINT_FORMAT:
+        raise ConfigError(f"{ckpt_path}: not a training checkpoint")
+    net.load_state_dict(state["model"]["state_dict"])
+    ppo.load_state_dict(state["ppo"])
+    curriculum.load_state_dict(state["curriculum"])
+    # Drop CSV rows written after the checkpoint: the resumed run writes them again.
+    with open(csv_path, newline="") as f:
+        rows = [r for r in csv.DictReader(f) if int(r["update"]) <= ppo.updates]
+    with open(csv_path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=CSV_FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+    log(f"resumed from {ckpt_path} at update {ppo.updates} ({ppo.global_step} env steps)")
+    _log_config_changes(cfg, out, ppo, log)
+    return float(state["elapsed_s"])
+
+
+def _log_config_changes(cfg: TrainConfig, out: Path, ppo: PPO, log) -> None:
+    """A resume may change parameters (--set): record what changed from which update on.
+    A key the run's config.yaml lacks (added to the trainer later) held its default."""
+    old_cfg = read_yaml(out / "config.yaml") if (out / "config.yaml").is_file() else {}
+    new_cfg = yaml.safe_load(cfg.to_yaml())
+    defaults = yaml.safe_load(default_config().to_yaml())
+    changed = []
+    for sec, body in new_cfg.items():
+        old_sec = (old_cfg.get(sec) or {}).get("ros__parameters", {})
+        for k, v in body["ros__parameters"].items():
+            old = old_sec.get(k, defaults[sec]["ros__parameters"].get(k))
+            if old != v:
+                changed.append(f"{sec}.{k}: {old!r} -> {v!r}")
+    if changed:
+        with open(out / "changes.log", "a", encoding="utf-8") as f:
+            f.write(f"from update {ppo.updates} ({ppo.global_step} env steps): {'; '.join(changed)}\n")
+        (out / "config.yaml").write_text(cfg.to_yaml(), encoding="utf-8")
+        log(f"changed on resume: {'; '.join(changed)}")
+
+
+def _progress_bar(total: int, done: int):
+    from tqdm import tqdm
+    return tqdm(total=total, initial=min(done, total), unit="step", unit_scale=True, dynamic_ncols=True,
+                file=sys.stderr)
+
+
+def _progress_row(cfg, net, ppo: PPO, curriculum: Curriculum, stats, losses: dict, timing: dict, t0: float,
+                  t1: float, elapsed: float) -> dict:
+    """One progress.csv row for the update just made (``time_s_exact``: unrounded, for the checkpoint)."""
+    dt = time.perf_counter() - t0
+    std = net.actor_log_std.detach().exp().tolist()
+    return {"update": ppo.updates, "env_steps": ppo.global_step, "time_s": round(elapsed, 2),
+            "env_steps_per_s": round(cfg.ppo.batch_size / dt, 1), "env_time_s": round(timing["env_time"], 3),
+            "update_time_s": round(time.perf_counter() - t1, 3), "stage": curriculum.index,
+            **stats.summary(), "rolling_success": curriculum.success_rate(), **losses,
+            "action_std_v": std[0], "action_std_w": std[1], "time_s_exact": elapsed}
+
+
+def _append_row(csv_path: Path, row: dict) -> None:
+    with open(csv_path, "a", newline="") as f:
+        csv.DictWriter(f, fieldnames=CSV_FIELDS).writerow({k: _fmt(row[k]) for k in CSV_FIELDS})
+
+
+def _save(cfg: TrainConfig, out: Path, net, ppo: PPO, curriculum: Curriculum, elapsed: float, done: bool) -> None:
+    """model.pt and checkpoint.pt every checkpoint_every updates (model.pt at the end too), a
+    snapshot every snapshot_every updates and at the end."""
+    meta = {"env_steps": ppo.global_step, "updates": ppo.updates, "stage": curriculum.index,
+            "scan_size": cfg.env.scan_size, "seed": cfg.train.seed}
+    # The end of the run is kept too: a later --resume --total-steps overwrites model.pt.
+    if cfg.train.snapshot_every and (ppo.updates % cfg.train.snapshot_every == 0 or done):
+        save_model(out / "snapshots" / f"model_{ppo.updates:06d}.pt", net, meta)
+    if ppo.updates % cfg.train.checkpoint_every == 0 or done:
+        save_model(out / "model.pt", net, meta)
+        if ppo.updates % cfg.train.checkpoint_every == 0:
+            ckpt = {"format": CHECKPOINT_FORMAT, "model": model_dict(net, meta), "ppo": ppo.state_dict(),
+                    "curriculum": curriculum.state_dict(), "elapsed_s": elapsed}
+            tmp = out / "checkpoint.tmp"
+            torch.save(ckpt, tmp)
+            os.replace(tmp, out / "checkpoint.pt")  # never a half-written checkpoint
 
 
 def main(argv=None) -> int:
