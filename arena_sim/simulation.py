@@ -20,6 +20,7 @@ import math
 import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -65,93 +66,162 @@ class SimParams:
 
 
 # --- compiled step ------------------------------------------------------------------------
+# The step's state in named groups of per-world arrays (index = world); numba reads them as
+# typed tuples, so the kernel names what it uses instead of taking 40 positional arguments.
+class StepConstants(NamedTuple):
+    """What a step reads and never writes: robot limits and size, simulator parameters, beams."""
+    limits: np.ndarray  # robot.limits_array
+    radius: float
+    range_max: float
+    goal_radius: float
+    release: float  # contact released above this clearance [m]
+    wander: float  # random-motion obstacles: wander range [m]
+    dt: float
+    dt_ns: int
+    timeout_steps: int
+    training: bool  # a collision ends the episode
+    record: bool  # record the trajectory
+    beam_cos: np.ndarray
+    beam_sin: np.ndarray
+
+
+class Grids(NamedTuple):
+    """The distance-field stack and where each world's grid sits in it."""
+    stack: np.ndarray  # (slots, H, W)
+    slot: np.ndarray  # (n,)
+    geo: np.ndarray  # (n, 3): origin x, origin y, resolution
+
+
+class Robots(NamedTuple):
+    pose: np.ndarray  # (n, 3)
+    vel: np.ndarray  # (n, 2)
+    goal: np.ndarray  # (n, 2)
+    stamp: np.ndarray  # (n,) int ns
+    steps: np.ndarray
+    path_m: np.ndarray
+    running: np.ndarray
+    status: np.ndarray
+    wall_contact: np.ndarray
+
+
+class Obstacles(NamedTuple):
+    """Every world's obstacles (first ``count[i]`` rows valid) and their random-number buffers."""
+    count: np.ndarray  # (n,)
+    state: np.ndarray  # (n, K, 5): x, y, vx, vy, radius
+    speed: np.ndarray
+    kind: np.ndarray
+    target: np.ndarray
+    prev: np.ndarray
+    wp: np.ndarray
+    nwp: np.ndarray
+    wpi: np.ndarray
+    wdir: np.ndarray
+    active: np.ndarray
+    trig: np.ndarray
+    contact: np.ndarray  # (n, K) bool
+    rbuf: np.ndarray  # (n, B) random numbers
+    rpos: np.ndarray  # (n,) next unread
+    refill_at: np.ndarray  # (n,) refill once rpos passes this
+
+
+class StepOutputs(NamedTuple):
+    traj: np.ndarray  # (n, T, 4): t, x, y, theta
+    scan: np.ndarray  # (n, beams) float32
+    new_wall: np.ndarray  # (n,) a wall contact started this step
+    new_obs: np.ndarray  # (n, K) an obstacle contact started this step
+    n_new: np.ndarray  # (n,) contacts started this step
+
+
 @njit(cache=True)
-def _step_world(i, cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps, path_m,
-                running, status, wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi, wdir,
-                active, trig, obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new):
-    radius, range_max, goal_radius, release, wander, dt = fp[0], fp[1], fp[2], fp[3], fp[4], fp[5]
-    timeout_steps, training, record, dt_ns = ip[0], ip[1], ip[2], ip[3]
-    new_wall[i] = False
-    n_new[i] = 0
-    for k in range(obs.shape[1]):
-        new_obs[i, k] = False
-    if not running[i]:
-        status[i] = RUNNING
+def _step_world(i, cmd, c, grids, robots, ob, out):
+    """One control step of world i: ``c`` StepConstants, then Grids, Robots, Obstacles, StepOutputs."""
+    out.new_wall[i] = False
+    out.n_new[i] = 0
+    for k in range(ob.state.shape[1]):
+        out.new_obs[i, k] = False
+    if not robots.running[i]:
+        robots.status[i] = RUNNING
         return
-    dist = dstack[slot[i]]
-    ox, oy, res = geo[i, 0], geo[i, 1], geo[i, 2]
+    radius, release, dt = c.radius, c.release, c.dt
+    dist = grids.stack[grids.slot[i]]
+    ox, oy, res = grids.geo[i, 0], grids.geo[i, 1], grids.geo[i, 2]
+    pose, vel = robots.pose, robots.vel
     x, y, th = pose[i, 0], pose[i, 1], pose[i, 2]
     # Robot.
-    v, w = clip_command(cmd[i, 0], cmd[i, 1], vel[i, 0], vel[i, 1], lim)
+    v, w = clip_command(cmd[i, 0], cmd[i, 1], vel[i, 0], vel[i, 1], c.limits)
     nx, ny, nth = integrate(x, y, th, v, w, dt)
     bx, by, blocked, clear = block_motion(dist, ox, oy, res, x, y, nx, ny, radius, radius + release + 2.0 * res)
     if blocked:  # the wall stopped it: report the velocity it achieved
         v = ((bx - x) * math.cos(th) + (by - y) * math.sin(th)) / dt
-    path_m[i] += math.sqrt((bx - x) * (bx - x) + (by - y) * (by - y))
+    robots.path_m[i] += math.sqrt((bx - x) * (bx - x) + (by - y) * (by - y))
     pose[i, 0] = bx
     pose[i, 1] = by
     pose[i, 2] = nth
     vel[i, 0] = v
     vel[i, 1] = w
     # Obstacles (triggers see the robot where it was at the start of the step).
-    no = n_obs[i]
-    rpos[i] = obstacles_mod.move_obstacles(no, obs[i], speed[i], kind[i], target[i], prev[i], wp[i], nwp[i],
-                                           wpi[i], wdir[i], active[i], trig[i], x, y, dist, ox, oy, res, wander,
-                                           dt, rbuf[i], rpos[i])
+    no = ob.count[i]
+    obs = ob.state
+    ob.rpos[i] = obstacles_mod.move_obstacles(no, obs[i], ob.speed[i], ob.kind[i], ob.target[i], ob.prev[i],
+                                              ob.wp[i], ob.nwp[i], ob.wpi[i], ob.wdir[i], ob.active[i], ob.trig[i],
+                                              x, y, dist, ox, oy, res, c.wander, dt, ob.rbuf[i], ob.rpos[i])
     # Contacts.
-    c, started = contact_update(wall_contact[i], clear - radius, blocked, release)
-    wall_contact[i] = c
+    contact, started = contact_update(robots.wall_contact[i], clear - radius, blocked, release)
+    robots.wall_contact[i] = contact
     if started:
-        new_wall[i] = True
-        n_new[i] += 1
+        out.new_wall[i] = True
+        out.n_new[i] += 1
     for k in range(no):
         ddx = obs[i, k, 0] - bx
         ddy = obs[i, k, 1] - by
         gap = math.sqrt(ddx * ddx + ddy * ddy) - radius - obs[i, k, 4]
-        c, started = contact_update(obs_contact[i, k], gap, False, release)
-        obs_contact[i, k] = c
+        contact, started = contact_update(ob.contact[i, k], gap, False, release)
+        ob.contact[i, k] = contact
         if started:
-            new_obs[i, k] = True
-            n_new[i] += 1
+            out.new_obs[i, k] = True
+            out.n_new[i] += 1
     # Lidar.
-    scan_into(scan[i], dist, ox, oy, res, bx, by, nth, range_max, obs[i], no, beam_cos, beam_sin,
+    scan = out.scan
+    scan_into(scan[i], dist, ox, oy, res, bx, by, nth, c.range_max, obs[i], no, c.beam_cos, c.beam_sin,
               np.empty(scan.shape[1]))
-    steps[i] += 1
-    stamp[i] += dt_ns
-    if record:
-        j = min(steps[i], traj.shape[1] - 1)
-        traj[i, j, 0] = steps[i] * dt
-        traj[i, j, 1] = bx
-        traj[i, j, 2] = by
-        traj[i, j, 3] = nth
-    gx = goal[i, 0] - bx
-    gy = goal[i, 1] - by
+    robots.steps[i] += 1
+    robots.stamp[i] += c.dt_ns
+    steps = robots.steps[i]
+    if c.record:
+        j = min(steps, out.traj.shape[1] - 1)
+        out.traj[i, j, 0] = steps * dt
+        out.traj[i, j, 1] = bx
+        out.traj[i, j, 2] = by
+        out.traj[i, j, 3] = nth
+    gx = robots.goal[i, 0] - bx
+    gy = robots.goal[i, 1] - by
     st = RUNNING
-    if training and n_new[i] > 0:
+    if c.training and out.n_new[i] > 0:
         st = COLLISION
-    elif gx * gx + gy * gy <= goal_radius * goal_radius:
+    elif gx * gx + gy * gy <= c.goal_radius * c.goal_radius:
         st = GOAL
-    elif steps[i] >= timeout_steps:
+    elif steps >= c.timeout_steps:
         st = TIMEOUT
-    status[i] = st
+    robots.status[i] = st
     if st != RUNNING:
-        running[i] = False
+        robots.running[i] = False
 
 
 @njit(cache=True, nogil=True)
-def _step_range(lo, hi, cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps,
-                path_m, running, status, wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi, wdir,
-                active, trig, obs_contact, rbuf, rpos, refill_at, traj, scan, new_wall, new_obs, n_new):
+def _step_range(lo, hi, cmd, c, grids, robots, ob, out):
     """Step worlds lo..hi-1; True when a world's random buffer needs a refill.
 
-    Releases the GIL: threads may step disjoint ranges at once.
+    The groups arrive as plain tuples, in their NamedTuple's field order, and are named here:
+    numba's dispatcher types a plain tuple of arrays in C, a NamedTuple in Python (about 1 us
+    per array per call, 15 % of a one-world step). Releases the GIL: threads may step disjoint
+    ranges at once.
     """
+    c, grids, robots = StepConstants(*c), Grids(*grids), Robots(*robots)
+    ob, out = Obstacles(*ob), StepOutputs(*out)
     low = False
     for i in range(lo, hi):
-        _step_world(i, cmd, lim, fp, ip, beam_cos, beam_sin, dstack, slot, geo, pose, vel, goal, stamp, steps,
-                    path_m, running, status, wall_contact, n_obs, obs, speed, kind, target, prev, wp, nwp, wpi,
-                    wdir, active, trig, obs_contact, rbuf, rpos, traj, scan, new_wall, new_obs, n_new)
-        if rpos[i] > refill_at[i]:
+        _step_world(i, cmd, c, grids, robots, ob, out)
+        if ob.rpos[i] > ob.refill_at[i]:
             low = True
     return low
 
@@ -204,16 +274,18 @@ class BatchedSimulation:
         self.beams = robot.lidar_beams
         self.angle_increment = angle_increment(self.beams)
         self._beam_cos, self._beam_sin = beam_table(self.beams)
-        self._lim = limits_array(robot)
-        self._fp = np.array([robot.radius, robot.lidar_range_max, params.goal_radius, params.contact_release,
-                             params.obstacle_wander_range, robot.control_dt])
         self.timeout_steps = int(math.ceil(params.timeout_s / robot.control_dt - 1e-9))
-        self._ip = np.array([self.timeout_steps, params.mode == "training", params.record_trajectory,
-                             robot.dt_ns], dtype=np.int64)
+        self._constants = tuple(StepConstants(
+            limits=limits_array(robot), radius=float(robot.radius), range_max=float(robot.lidar_range_max),
+            goal_radius=float(params.goal_radius), release=float(params.contact_release),
+            wander=float(params.obstacle_wander_range), dt=float(robot.control_dt), dt_ns=int(robot.dt_ns),
+            timeout_steps=self.timeout_steps, training=params.mode == "training",
+            record=bool(params.record_trajectory), beam_cos=self._beam_cos, beam_sin=self._beam_sin))
         n = self.n
         self._worlds: list[World | None] = [None] * n
         self._scenarios: list[Scenario | None] = [None] * n
         self._slot_world: list[World | None] = []
+        self._groups = None  # the kernel's argument groups, built at the first step
         self._dstack = np.zeros((0, 1, 1))
         self._slot = np.zeros(n, dtype=np.int64)
         self._geo = np.zeros((n, 3))
@@ -278,6 +350,7 @@ class BatchedSimulation:
                 arr[sl] = cur
         for name, arr in new.items():
             setattr(self, name, arr)
+        self._groups = None  # the kernel's argument groups hold the old arrays
 
     def _ensure_capacity(self, k: int, m: int, b: int) -> None:
         K, M, B = self._obs.shape[1], self._wp.shape[2], self._rbuf.shape[1]
@@ -314,6 +387,7 @@ class BatchedSimulation:
             self._slot_world[s] = world
             self._slot[i] = s
         self._geo[i] = (world.origin[0], world.origin[1], world.resolution)
+        self._groups = None  # the stack may have grown
 
     # --- episodes --------------------------------------------------------------------
     def reset_world(self, i: int, seed, world: World | None = None, scenario: Scenario | None = None,
@@ -395,12 +469,15 @@ class BatchedSimulation:
         cmd = np.ascontiguousarray(cmd, dtype=np.float64)
         if cmd.shape != (self.n, 2):
             raise ValueError(f"cmd must have shape ({self.n}, 2), got {cmd.shape}")
-        args = (cmd, self._lim, self._fp, self._ip, self._beam_cos, self._beam_sin,
-                self._dstack, self._slot, self._geo, self.pose, self.vel, self.goal, self.stamp, self.steps,
-                self.path_m, self.running, self.status, self.wall_contact, self.n_obs, self._obs, self._speed,
-                self._kind, self._target, self._prev, self._wp, self._nwp, self._wpi, self._wdir, self._active,
-                self._trig, self._obs_contact, self._rbuf, self._rpos, self._refill_at, self._traj, self.scan,
-                self._new_wall, self._new_obs, self._n_new)
+        if self._groups is None:  # growing the grid stack or the obstacle arrays replaced arrays
+            self._groups = (self._constants, tuple(Grids(self._dstack, self._slot, self._geo)),
+                            tuple(Robots(self.pose, self.vel, self.goal, self.stamp, self.steps, self.path_m,
+                                         self.running, self.status, self.wall_contact)),
+                            tuple(Obstacles(self.n_obs, self._obs, self._speed, self._kind, self._target,
+                                            self._prev, self._wp, self._nwp, self._wpi, self._wdir, self._active,
+                                            self._trig, self._obs_contact, self._rbuf, self._rpos, self._refill_at)),
+                            tuple(StepOutputs(self._traj, self.scan, self._new_wall, self._new_obs, self._n_new)))
+        args = (cmd,) + self._groups
         if self._pool is None:
             low = _step_range(0, self.n, *args)
         else:
