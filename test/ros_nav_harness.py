@@ -13,7 +13,6 @@ import os
 import random
 import threading
 import time
-from typing import Callable
 
 import rclpy
 from rclpy.context import Context
@@ -21,6 +20,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from arena_sim import codec
+from ros_sim_harness import wait_for  # noqa: F401  (the navigation tests import it from here)
 
 _counter = itertools.count()
 
@@ -29,15 +29,6 @@ def fresh_domain_id() -> int:
     """A domain id in [120, 230) unlikely to be shared with a test running beside this one."""
     rng = random.Random(os.getpid() * 1000 + next(_counter) + int(time.time() * 1e3))
     return rng.randrange(120, 230)
-
-
-def wait_for(cond: Callable[[], bool], timeout: float = 30.0, what: str = "condition") -> None:
-    """Poll ``cond`` (read from another thread than the executor's) until true or fail."""
-    deadline = time.monotonic() + timeout
-    while not cond():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(0.005)
 
 
 class RosHarness:
