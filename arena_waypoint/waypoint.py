@@ -20,6 +20,15 @@ Step order, per observation t_k (the ROS waypoint node and the headless loop ali
     subgoal, local_plan = wg.update(pose, t_k)
 
 Poses are (x, y[, theta]) in the ``map`` frame [m]; stamps are int nanoseconds (sim time).
+
+The spatial-horizon rule has a second, compiled form for many training worlds at once,
+``arena_planners.drl.subgoals.BatchedWaypoints``; ``test_drl_env.py`` keeps the two equal step
+for step. Both forms stay for now. This one also does subsample mode and local plans. It could
+call the compiled kernel, but the two order their float operations differently (the fallback
+point d_ahead along the path divides by a segment's norm here and by a difference of arc lengths
+there), so evaluation rows would change in their last digits. The final Table I is extended in
+chunks with ``--resume`` on seed 4242 and must not mix two behaviours. Merge the forms once that
+table is complete.
 """
 from __future__ import annotations
 

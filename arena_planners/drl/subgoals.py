@@ -4,7 +4,8 @@ The same rule as ``arena_waypoint.waypoint.WaypointGenerator`` in ``spatial_hori
 paper's Algorithm 1 and its replan reasons), with the state of every world in arrays and the
 geometry in one compiled call, because calling the per-robot generator for 64 worlds every
 control step would cost more than the simulator itself. test_drl_env.py checks that it gives the
-generator's subgoals and replan decisions step for step. Global plans come from the A* planner
+generator's subgoals and replan decisions step for step. Why the two forms are not merged yet is
+in ``arena_waypoint/waypoint.py``'s docstring. Global plans come from the A* planner
 (``arena_planners.astar``) with the observation's scan marked in, as at deployment.
 
 Per observation t_k: ``reasons = needs_plan(pose, stamp)`` (codes into ``REASONS``), plan and
