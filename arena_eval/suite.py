@@ -17,7 +17,9 @@ A suite file is a ROS 2 style parameter file, node section ``suite``::
 The cell index of (map, obstacles, speed) is its position in maps x obstacles x speeds
 (row-major, planners not counted), so every planner meets the same episodes and adding a
 planner to a suite changes no seed. Writes the same files as arena_eval.run into DIR;
-``--jobs N`` runs episodes in N worker processes (results are identical to --jobs 1).
+``--jobs N`` runs episodes in N worker processes (results are identical to --jobs 1);
+``--backend ray [--address HOST:PORT]`` runs them as Ray tasks on a cluster, with the same
+results (``arena_eval.ray_backend``).
 """
 from __future__ import annotations
 
@@ -95,9 +97,24 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=int, default=None,
                    help="run only the first N episodes of every cell (a chunk of a long grid: the table fills evenly; "
                         "a later --resume with a larger N or none goes on)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="local: --jobs worker processes here (default); ray: Ray tasks (see arena_eval.ray_backend)")
+    p.add_argument("--address", help="ray: HOST:PORT of a running Ray cluster (default: a local instance with "
+                                     "--jobs CPUs)")
+    p.add_argument("--chunk", type=int, default=5, help="ray: episodes per task (default 5)")
     args = p.parse_args(argv)
     if args.jobs < 1:
         return cli.fail(f"--jobs = {args.jobs} must be >= 1")
+    if args.chunk < 1:
+        return cli.fail(f"--chunk = {args.chunk} must be >= 1")
+    if args.address and args.backend != "ray":
+        return cli.fail("--address needs --backend ray")
+    if args.address:
+        from arena_eval.ray_backend import check_address
+        try:
+            check_address(args.address)
+        except ArenaError as e:
+            return cli.fail(str(e))
     if args.episodes is not None and args.episodes < 1:
         return cli.fail(f"--episodes = {args.episodes} must be >= 1")
     writer = None
@@ -110,14 +127,19 @@ def main(argv: list[str] | None = None) -> int:
         tasks = [(s, k) for s in specs for k in range(episodes) if not writer.done(s.key, k)]
         total = len(specs) * episodes
         with cli.progress(total, total - len(tasks), args.suite.stem) as bar:
-            if args.jobs == 1:
+            pool = None
+            if args.backend == "ray":
+                from arena_eval.ray_backend import run_tasks
+                results = run_tasks(tasks, address=args.address, cpus=args.jobs, chunk=args.chunk)
+            elif args.jobs == 1:
                 results = map(run_one, tasks)
-                pool = None
             else:
                 pool = mp.get_context("spawn").Pool(args.jobs, initializer=_ignore_sigint)
                 results = pool.imap_unordered(run_one, tasks, chunksize=1)
             try:
                 for key, rec in results:
+                    if writer.done(key, rec.episode):  # (a retried Ray task) each episode once
+                        continue
                     writer.write(key, rec)
                     bar.update(1)
             finally:
