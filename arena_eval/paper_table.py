@@ -48,6 +48,9 @@ def _value(row: dict, metric: str) -> float:
     """A summary row's metric; collisions per 100 episodes, the paper's runs per map and cell."""
     if metric == "collisions":
         return 100.0 * float(row["collisions"]) / int(row["episodes"])
+    if metric == "success_pct":  # from the count: summary.csv rounds to 0.1, and means of rounded values drift
+        n = int(row["episodes"])
+        return 100.0 * round(float(row["success_pct"]) * n / 100.0) / n
     return float(row[metric])
 
 
