@@ -67,8 +67,6 @@ class GlobalPlannerNode(Node):
     plan, ``scanless`` plans made without their scan.
     """
 
-    NODE_KEYS = NODE_KEYS
-
     def __init__(self, **node_kwargs):
         node_kwargs.setdefault("automatically_declare_parameters_from_overrides", True)
         super().__init__(NODE_NAME, **node_kwargs)

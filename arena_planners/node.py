@@ -74,8 +74,6 @@ class LocalPlannerNode(Node):
     ``dropped`` messages rejected as malformed or stale (for tests and diagnostics).
     """
 
-    NODE_KEYS = NODE_KEYS
-
     def __init__(self, **node_kwargs):
         node_kwargs.setdefault("automatically_declare_parameters_from_overrides", True)
         super().__init__(NODE_NAME, **node_kwargs)

@@ -83,8 +83,6 @@ def read_parameters(node, cli_args=None) -> tuple[float, int, WaypointParams]:
 class WaypointNode(Node):
     """See the module docstring. Counters: ``answered``, ``resent``, ``replans``, ``plan_failures``."""
 
-    NODE_KEYS = NODE_KEYS
-
     def __init__(self, **node_kwargs):
         node_kwargs.setdefault("automatically_declare_parameters_from_overrides", True)
         super().__init__(NODE_NAME, **node_kwargs)
