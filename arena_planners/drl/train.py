@@ -313,8 +313,8 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, robot
             timing = ppo.collect(envs, on_step=on_step)
             t1 = time.perf_counter()
             losses = ppo.update(progress=ppo.global_step / total)
-            row = _progress_row(cfg, net, ppo, curriculum, stats, losses, timing, t0, t1,
-                                elapsed0 + time.perf_counter() - t_start)
+            elapsed = elapsed0 + time.perf_counter() - t_start
+            row = _progress_row(cfg, net, ppo, curriculum, stats, losses, timing, t0, t1, elapsed)
             _append_row(csv_path, row)
             last = row
             if bar is not None:
@@ -322,7 +322,7 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, robot
                 bar.set_postfix(stage=curriculum.index, success=f"{row['success']:.2f}",
                                 sps=f"{row['env_steps_per_s']:.0f}", refresh=False)
             done = ppo.global_step >= total
-            _save(cfg, out, net, ppo, curriculum, row["time_s_exact"], done)
+            _save(cfg, out, net, ppo, curriculum, elapsed, done)
             if ppo.updates % cfg.train.plot_every == 0 or done:
                 plot_learning_curve(csv_path, out / "learning_curve.png")
     finally:
@@ -330,7 +330,6 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, robot
             bar.close()
         log_file.close()
         envs.close()
-    last.pop("time_s_exact", None)
     return last
 
 
@@ -401,14 +400,14 @@ def _progress_bar(total: int, done: int):
 
 def _progress_row(cfg, net, ppo: PPO, curriculum: Curriculum, stats, losses: dict, timing: dict, t0: float,
                   t1: float, elapsed: float) -> dict:
-    """One progress.csv row for the update just made (``time_s_exact``: unrounded, for the checkpoint)."""
+    """One progress.csv row for the update just made."""
     dt = time.perf_counter() - t0
     std = net.actor_log_std.detach().exp().tolist()
     return {"update": ppo.updates, "env_steps": ppo.global_step, "time_s": round(elapsed, 2),
             "env_steps_per_s": round(cfg.ppo.batch_size / dt, 1), "env_time_s": round(timing["env_time"], 3),
             "update_time_s": round(time.perf_counter() - t1, 3), "stage": curriculum.index,
             **stats.summary(), "rolling_success": curriculum.success_rate(), **losses,
-            "action_std_v": std[0], "action_std_w": std[1], "time_s_exact": elapsed}
+            "action_std_v": std[0], "action_std_w": std[1]}
 
 
 def _append_row(csv_path: Path, row: dict) -> None:
