@@ -224,10 +224,10 @@ class Drill:
         reference = self.reference()
         run = self.start(out)
         csv = out / "episodes.csv"
-        if not wait_until(lambda: _rows(csv) >= 1 or run.proc.poll() is not None, SUITE_TIMEOUT_S):
+        if not wait_until(lambda: rows_written(csv) >= 1 or run.proc.poll() is not None, SUITE_TIMEOUT_S):
             raise RuntimeError("no episode was written")
         pids = run.pids()
-        if run.proc.poll() is not None or _rows(csv) >= self.episodes:
+        if run.proc.poll() is not None or rows_written(csv) >= self.episodes:
             raise RuntimeError("the suite ended before the fault (episodes too short)")
         before = csv.read_text()
         kind, _, target = probe.partition("-")
@@ -277,7 +277,8 @@ class Drill:
             o.problem = f"--resume (exit {resumed_rc}) did not give the uninterrupted rows"
 
 
-def _rows(csv: Path) -> int:
+def rows_written(csv: Path) -> int:
+    """Data rows in an episodes.csv (0 while it does not exist)."""
     try:
         return max(0, len([ln for ln in csv.read_text().splitlines() if ln.strip()]) - 1)
     except OSError:

@@ -22,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from arena_eval.drill import BringupProcess  # noqa: E402
+from arena_eval.drill import BringupProcess, rows_written  # noqa: E402
 
 TARGET_MB = 50.0
 
@@ -36,13 +36,6 @@ def rss_mb(pid: int) -> float | None:
     except OSError:
         return None
     return None
-
-
-def rows_written(path: Path) -> int:
-    try:
-        return max(0, sum(1 for ln in path.read_text().splitlines() if ln.strip()) - 1)
-    except OSError:
-        return 0
 
 
 def main() -> int:
