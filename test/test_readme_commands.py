@@ -50,10 +50,9 @@ def _argv(command: str, tmp: str) -> tuple[str, list[str]]:
     module, *args = shlex.split(command.replace("[", " ").replace("]", " "))
     out = []
     for tok in args:
-        if tok in ("...", "opts") or tok.endswith(",..."):
-            tok = tok[:-4] if tok.endswith(",...") else None
-            if tok is None:
-                continue
+        if tok in ("...", "opts"):
+            continue
+        tok = tok.removesuffix(",...")
         tok = re.sub(r"\b[A-Z][A-Z0-9_]*\b", lambda m: PLACEHOLDERS.get(m.group(0), "x"), tok)
         out.append(tok.replace("x/", tmp + "/") if tok.startswith("x/") else (tmp if tok == "x" else tok))
     return module, out
