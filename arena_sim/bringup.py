@@ -44,7 +44,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from arena_eval.cli import Parser, add_episode_options
+from arena_eval.cli import Parser, add_episode_options, fail
 from arena_sim.errors import ArenaError, ConfigError, one_line
 from arena_sim.node_start import LAUNCHER_PID_ENV
 from arena_sim.params import PARAMS_DIR, parse_param_overrides
@@ -326,8 +326,7 @@ def _run(args, launcher: Launcher) -> int:
         _world, scenario = resolve_scenario(args.map, scenario=args.scenario, obstacles=args.obstacles,
                                             speed=args.speed, robot=RobotParams.load())
     except ArenaError as e:
-        print(f"error: {one_line(e)}", file=sys.stderr)
-        return EXIT_USAGE
+        return fail(str(e))
     # The evaluator files rows under the cell as headless mode does (arena_eval.cell.CellRunner).
     n_obstacles = args.obstacles if args.obstacles is not None else scenario.n_obstacles
     speed = args.speed if args.speed is not None else float(max((g.speed for g in scenario.obstacles), default=0.0))
@@ -338,14 +337,12 @@ def _run(args, launcher: Launcher) -> int:
         specs = plan_nodes(args, n_obstacles, speed)
         preflight(specs)
     except ArenaError as e:  # e.g. an unreadable episodes.csv to resume, a bad parameter file
-        print(f"error: {one_line(e)}", file=sys.stderr)
-        return EXIT_USAGE
+        return fail(str(e))
     log_dir = args.out / "logs"
     try:
         log_dir.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        print(f"error: {one_line(f'--out {args.out}: cannot create it: {e.strerror}')}", file=sys.stderr)
-        return EXIT_USAGE
+        return fail(f"--out {args.out}: cannot create it: {e.strerror}")
     domain_id = args.domain_id if args.domain_id is not None else _default_domain_id()
     launcher.env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_LOG_DIR=str(log_dir), PYTHONUNBUFFERED="1",
                         RCUTILS_COLORIZED_OUTPUT="0",
