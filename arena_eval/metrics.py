@@ -77,8 +77,8 @@ class EpisodeCollector:
     """Consumes events one at a time and returns each finished episode's ``EpisodeRecord``.
 
     Replans are counted per episode index between its ``episode_start`` and
-    ``episode_end``; a new ``episode_start`` reopens an index (suites restart numbering
-    per cell). Malformed events, a duplicate ``episode_end`` and late replans are logged
+    ``episode_end``, also those that arrive before the start but are stamped after it; a new
+    ``episode_start`` reopens an index (suites restart numbering per cell). Malformed events, a duplicate ``episode_end`` and late replans are logged
     and skipped; ``errors`` counts the rejected ones.
     """
 
@@ -109,7 +109,10 @@ class EpisodeCollector:
             return None
         k = int(ev["episode"])
         if etype == "episode_start":
-            self._open[k] = {"start": ev, "replans": 0}
+            # Replans that came first (another publisher's events are not ordered against the
+            # simulator's) belong to this start if stamped at or after it.
+            early = self._open.get(k, {}).get("early", []) if k not in self._ended else []
+            self._open[k] = {"start": ev, "replans": sum(1 for s in early if s >= int(ev["stamp"]))}
             self._ended.discard(k)
             return None
         if k in self._ended:
@@ -117,6 +120,8 @@ class EpisodeCollector:
             return None
         state = self._open.setdefault(k, {"start": None, "replans": 0})
         if etype == "replan":
+            if state["start"] is None:
+                state.setdefault("early", []).append(int(ev["stamp"]))
             state["replans"] += 1
             return None
         if etype == "collision":

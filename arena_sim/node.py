@@ -19,7 +19,8 @@ Lockstep (``mode: lockstep``, ARCHITECTURE.md "Time and lockstep"):
   our topics matched, /cmd_vel has a publisher (``expect_cmd_publisher``) and every
   service of ``reset_services`` is available;
 - per episode: call each reset service (async), wait for every answer, publish
-  ``episode_start``, /goal_pose, then the first observation;
+  ``episode_start``, /goal_pose, then the first observation; an answer "not ready: ..."
+  (a node whose own publishers are not matched yet) is asked again after ``resend_s``;
 - step k: publish /odom, /scan, /clock, /obstacles stamped t_k; the /cmd_vel whose
   header.stamp == t_k steps the core, any other stamp is dropped; without an answer for
   ``resend_s`` (1 s wall) the same step is re-sent; after ``lockstep_stall_s`` the episode
@@ -47,7 +48,7 @@ from std_srvs.srv import Trigger
 from arena_sim import codec
 from arena_sim.errors import ConfigError, one_line
 from arena_sim.events import suite_end_event
-from arena_sim.node_toolkit import ROS_PARAMS, params_files, run_node
+from arena_sim.node_toolkit import NOT_READY, ROS_PARAMS, params_files, run_node
 from arena_sim.params import PARAMS_DIR, from_mapping, node_section, param
 from arena_sim.seeds import episode_seed
 from arena_sim.types import RobotParams
@@ -177,6 +178,7 @@ class SimulatorNode(Node):
         self._phase_since = time.monotonic()
         self._last_report = self._phase_since
         self._reset_pending: set[str] = set()
+        self._not_ready: dict[str, str] = {}  # reset service -> its last "not ready: ..." answer
         self._reset_sent = 0.0
         self._await_stamp = -1
         self._sent_at = self._first_sent = 0.0
@@ -249,6 +251,11 @@ class SimulatorNode(Node):
         if future.exception() is not None or future.result() is None:
             return  # the re-send keeps trying until the stall limit
         answer = future.result()
+        if not answer.success and answer.message.startswith(NOT_READY):
+            # Its publishers are not matched yet: ask again with the next re-send, and name
+            # the reason if the stall limit comes first.
+            self._not_ready[name] = answer.message
+            return
         if not answer.success:
             self._fail(f"reset service {name} refused the reset of episode {episode}: {answer.message}")
             return
@@ -377,8 +384,10 @@ class SimulatorNode(Node):
                 self.get_logger().info(f"waiting: {'; '.join(missing)}")
         elif self._phase == RESETTING:
             if now - self._phase_since > cfg.lockstep_stall_s:
+                not_ready = [f"{n}: {m}" for n, m in sorted(self._not_ready.items()) if n in self._reset_pending]
                 self._fail(f"no answer from reset service(s) {', '.join(sorted(self._reset_pending))} "
-                           f"for episode {self._episode} within {cfg.lockstep_stall_s:g} s")
+                           f"for episode {self._episode} within {cfg.lockstep_stall_s:g} s"
+                           + (f" ({'; '.join(not_ready)})" if not_ready else ""))
             elif now - self._reset_sent > cfg.resend_s:
                 self._reset_sent = now
                 for name in sorted(self._reset_pending):

@@ -7,7 +7,7 @@ of the simulator or above it).
   ``errors_named`` (error messages that name where a value came from), ``FileParameters``
   (the same readers run on parameter files, before a node exists);
 - per-step topics without rclpy's default QoS event handlers (``step_subscription``,
-  ``step_publisher``);
+  ``step_publisher``); ``unmatched_publishers``, the readiness a node reports through its reset;
 - ``LockstepAnswers``: the bookkeeping of a node that answers each lockstep stamp once;
 - ``run_node``: EventsExecutor polling, SIGINT/SIGTERM, exit codes and a clean shutdown.
 """
@@ -27,6 +27,7 @@ import rclpy
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from arena_sim import codec
@@ -158,6 +159,36 @@ def step_publisher(node: Node, topic: str):
     """Publisher of a per-step topic, without default QoS event handlers (see step_subscription)."""
     return node.create_publisher(codec.TOPICS[topic].msg_type, topic, codec.qos_for(topic),
                                  event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
+
+
+NOT_READY = "not ready"  # a reset answer that starts so asks the simulator to call again
+
+
+def _can_match(offered, requested) -> bool:
+    """Reliability and durability compatible (the two policies arena's profiles set; rclpy's
+    qos_check_compatible misreads the infinite deadline that the graph reports for others)."""
+    if requested.reliability == ReliabilityPolicy.RELIABLE and offered.reliability != ReliabilityPolicy.RELIABLE:
+        return False
+    return not (requested.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                and offered.durability != DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def unmatched_publishers(node: Node, publishers: Iterable) -> list[str]:
+    """What keeps ``publishers`` from reaching every subscription the graph lists on their
+    topics (compatible ones only: an incompatible one never matches), e.g.
+    ``"/arena/events: 1 of 2 subscriptions matched"``; empty when all are matched.
+
+    The simulator starts a suite once its own publishers are matched; this is the same check
+    for another node's, answered through its reset service. Without it a first episode can
+    end before a late-matched subscriber (the evaluator) receives what was published in it."""
+    missing = []
+    for pub in publishers:
+        need = sum(1 for info in node.get_subscriptions_info_by_topic(pub.topic_name)
+                   if _can_match(pub.qos_profile, info.qos_profile))
+        have = pub.get_subscription_count()
+        if have < need:
+            missing.append(f"{pub.topic_name}: {have} of {need} subscriptions matched")
+    return missing
 
 
 # --- lockstep answers -------------------------------------------------------------------

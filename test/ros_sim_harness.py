@@ -23,6 +23,7 @@ from rclpy.parameter import Parameter
 from std_srvs.srv import Trigger
 
 from arena_sim import codec
+from arena_sim.node_toolkit import NOT_READY
 
 _counter = itertools.count()
 
@@ -100,12 +101,13 @@ class Peer(Node):
     """Listens on ``listen`` topics; with ``command=(v, w)`` answers each /odom(t_k) with /cmd_vel(t_k).
 
     ``answer(odom) -> bool`` may veto an answer (e.g. to stay silent). ``reset_calls`` logs
-    the times of calls to its ``~/reset`` service; ``timeline`` logs ('reset'|'goal'|'odom', value).
+    the times of calls to its ``~/reset`` service, whose first ``not_ready`` calls answer
+    "not ready: ..." (as a node whose publishers are not matched yet); ``timeline`` logs ('reset'|'goal'|'odom', value).
     """
 
     def __init__(self, context: Context, name: str = "peer", listen=("/odom", "/scan", "/arena/events"),
                  command: tuple[float, float] | None = None, answer: Callable | None = None,
-                 reset_service: bool = False):
+                 reset_service: bool = False, not_ready: int = 0):
         super().__init__(name, context=context)
         self.received: dict[str, list] = {t: [] for t in listen}
         self.timeline: list[tuple[str, object]] = []
@@ -118,6 +120,7 @@ class Peer(Node):
         if command is not None and "/odom" not in listen:
             raise ValueError("a commanding peer must listen to /odom")
         self.reset_calls: list[float] = []
+        self.not_ready = not_ready
         if reset_service:
             self.create_service(Trigger, "~/reset", self._on_reset)
 
@@ -135,7 +138,9 @@ class Peer(Node):
         with self._lock:
             self.reset_calls.append(time.monotonic())
             self.timeline.append(("reset", len(self.reset_calls)))
-        response.success = True
+            ready = len(self.reset_calls) > self.not_ready
+        response.success = ready
+        response.message = "" if ready else f"{NOT_READY}: /arena/events: 0 of 1 subscriptions matched"
         return response
 
     def events(self) -> list[dict]:

@@ -116,6 +116,17 @@ def test_duplicate_end_and_late_replan_are_rejected_but_a_restart_reopens_the_ep
     assert c.feed(end(0)).replans == 2
 
 
+def test_a_replan_that_arrives_before_its_episode_start_is_counted():
+    """The waypoint's events and the simulator's come from two publishers, which DDS does not
+    order against each other: a replan may be delivered before the start of its episode."""
+    c = EpisodeCollector()
+    c.feed(replan(3, 510))
+    c.feed(replan(3, 490))  # stamped before the start below: not of this episode
+    c.feed(start(3, 500))
+    c.feed(replan(3, 520))
+    assert c.feed(end(3)).replans == 2 and c.errors == 0
+
+
 def test_replans_are_counted_per_episode():
     c = EpisodeCollector()
     recs = list(c.consume([start(0), start(1), replan(1, 1), replan(0, 2), replan(1, 3), end(1), end(0)]))

@@ -133,7 +133,9 @@ def test_resumed_run_gives_the_uninterrupted_rows_and_simulates_only_the_missing
                        str(EPISODES), "--seed", str(SEED), "--out", str(resumed), "--resume"], tmp_path)
     assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-2000:]
     assert f"1 of {EPISODES} episode(s) already in" in run.stdout
-    assert (resumed / "episodes.csv").read_text() == full
+    logs = "".join(f"\n--- {log.name}\n" + log.read_text()[-1500:] for log in sorted((resumed / "logs").glob("*.log"))
+                   if not log.name.startswith("python_"))
+    assert (resumed / "episodes.csv").read_text() == full, logs
     sim_log = (resumed / "logs" / "simulator.log").read_text()
     assert "episode(s) 0 finished before: not simulated" in sim_log
     assert f"suite finished: {EPISODES - 1} episode(s)" in sim_log

@@ -11,10 +11,12 @@ pytest.importorskip("rclpy")
 
 from nav_msgs.srv import GetPlan  # noqa: E402
 from rclpy.node import Node  # noqa: E402
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from arena_sim import codec  # noqa: E402
+from arena_sim.node_toolkit import NOT_READY, unmatched_publishers  # noqa: E402
 from arena_sim.types import Observation  # noqa: E402
 from arena_waypoint.node import WaypointNode  # noqa: E402
 from arena_waypoint.waypoint import WaypointGenerator, WaypointParams  # noqa: E402
@@ -204,6 +206,32 @@ def test_reset_forgets_the_goal_and_buffers_until_the_next(graph):
     start, stamp, goal = planner.requests[1]
     assert stamp == 6 * DT and start[:2].tolist() == [4.0, 2.0] and goal.tolist() == new_goal.tolist()
     assert answers(probe)[0][1][2] == 6 * DT
+
+
+def test_reset_answers_not_ready_while_a_listed_subscription_is_unmatched(graph, monkeypatch):
+    """Its events must reach every subscriber from the first episode on: until the evaluator
+    (here the probe) is matched, the reset says so and changes nothing."""
+    h, node, planner, probe = graph
+    assert unmatched_publishers(node, (node._event_pub, node._sub_pub, node._plan_pub)) == []
+    epoch = node._epoch
+    monkeypatch.setattr(node._event_pub, "get_subscription_count", lambda: 0)
+    answer = probe.call(Trigger, "/waypoint_generator/reset", Trigger.Request())
+    assert not answer.success and answer.message.startswith(NOT_READY)
+    assert "/arena/events: 0 of 2 subscriptions matched" in answer.message  # the probe's and its own
+    assert node._epoch == epoch
+    monkeypatch.undo()
+    assert probe.call(Trigger, "/waypoint_generator/reset", Trigger.Request()).success and node._epoch == epoch + 1
+
+
+def test_a_subscription_that_can_never_match_does_not_hold_the_reset(graph):
+    """A viewer asking /subgoal for transient_local, which the waypoint does not offer, is listed
+    in the graph but never matched: it must not keep the suite from starting."""
+    h, node, planner, probe = graph
+    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    probe.create_subscription(codec.TOPICS["/subgoal"].msg_type, "/subgoal", lambda m: None, qos)
+    wait_for(lambda: len(node.get_subscriptions_info_by_topic("/subgoal")) == 2, what="the viewer in the graph")
+    assert unmatched_publishers(node, (node._sub_pub,)) == []
+    assert probe.call(Trigger, "/waypoint_generator/reset", Trigger.Request()).success
 
 
 def test_malformed_odom_is_skipped(graph):

@@ -141,6 +141,29 @@ def test_suite_with_resets_goal_before_observation_and_terminal_step_unanswered(
     assert start1["stamp"] == ends[0]["stamp"] + 100_000_000
 
 
+def test_a_not_ready_reset_answer_is_asked_again_and_the_suite_runs(harness, tmp_path):
+    peer = harness.add(Peer(harness.context, listen=("/odom", "/arena/events"), command=(0.3, 0.0),
+                            reset_service=True, not_ready=2))
+    sim = sim_node(harness, **base_params(tmp_path, resend_s=0.1, expect_nodes=["peer"],
+                                          reset_services=["/peer/reset"]))
+    wait_for(lambda: sim.finished, 90, "the suite")
+    assert sim.error is None and sim.episodes_done == 1
+    assert len(peer.reset_calls) == 3
+    kinds = [k for k, _ in peer.timeline]
+    assert kinds.index("odom") > 2  # no observation before the ready answer
+
+
+def test_a_reset_never_ready_fails_at_the_stall_limit_naming_why(harness, tmp_path):
+    peer = harness.add(Peer(harness.context, listen=("/odom",), command=(0.3, 0.0), reset_service=True,
+                            not_ready=10**6))
+    sim = sim_node(harness, **base_params(tmp_path, resend_s=0.1, lockstep_stall_s=1.5, expect_nodes=["peer"],
+                                          reset_services=["/peer/reset"]))
+    wait_for(lambda: sim.finished, 60, "the stall")
+    assert "no answer from reset service(s) /peer/reset" in sim.error
+    assert "not ready: /arena/events: 0 of 1 subscriptions matched" in sim.error
+    assert len(peer.reset_calls) >= 2 and not peer.got("/odom")
+
+
 def test_skipped_episodes_are_not_simulated_and_keep_the_seeds_of_their_indices(harness, tmp_path):
     """Resume: ``skip_episodes`` leaves those episodes out; the others keep the seed
     SeedSequence([seed, cell_index, k]) of their index k."""
