@@ -49,11 +49,11 @@ def _value(row: dict, metric: str) -> float:
     if metric == "collisions":
         return 100.0 * float(row["collisions"]) / int(row["episodes"])
     if metric == "success_pct":  # from the count: summary.csv rounds to 0.1, and means of rounded values drift
-        return 100.0 * _successes(row) / int(row["episodes"])
+        return 100.0 * successes(row) / int(row["episodes"])
     return float(row[metric])
 
 
-def _successes(row: dict) -> int:
+def successes(row: dict) -> int:
     """A summary row's successful episodes, recovered from its rounded Success [%]."""
     return round(float(row["success_pct"]) * int(row["episodes"]) / 100.0)
 
@@ -170,7 +170,7 @@ def success_intervals(summaries: Iterable[dict]) -> str:
 
     def rate(rows_: list[dict]) -> tuple[int, int]:
         n = sum(int(r["episodes"]) for r in rows_)
-        k = sum(_successes(r) for r in rows_)
+        k = sum(successes(r) for r in rows_)
         return k, n
     ref_rate = rate([s for s in summaries if s["planner"] == reference]) if reference else None
     rows = []

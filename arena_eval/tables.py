@@ -142,7 +142,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--paper", action="store_true",
                    help="Table I as the paper has it (two-map means, Overall/Empty/Office), ours (paper) in each entry, "
                         "and each planner's success with a 95 %% interval")
+    p.add_argument("--readme", type=Path, metavar="FILE",
+                   help="with --paper: write Table I, the intervals and their reading into FILE between its "
+                        "'<!-- table1:begin -->' and '<!-- table1:end -->' lines instead of printing them")
     args = p.parse_args(argv)
+    if args.readme is not None and not args.paper:
+        return cli.fail("--readme writes the --paper tables: give --paper too")
 
     def load(path: Path):
         return read_summary(path / SUMMARY_CSV if path.is_dir() else path)
@@ -153,6 +158,13 @@ def main(argv: list[str] | None = None) -> int:
         return cli.fail(str(e))
     if other is not None:
         print(compare_table(summaries, other, "+".join(path.name for path in args.path), args.compare.name))
+    elif args.paper and args.readme is not None:
+        from arena_eval.paper_reading import readme_block, rewrite_readme
+        try:
+            rewrite_readme(args.readme, readme_block(summaries))
+        except ArenaError as e:
+            return cli.fail(str(e))
+        print(f"Table I and its reading written into {args.readme}")
     elif args.paper:
         from arena_eval.paper_table import success_intervals, table_one
         print(table_one(summaries) + "\n\n" + success_intervals(summaries))
