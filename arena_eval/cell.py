@@ -89,11 +89,15 @@ class CellRunner:
         self.global_planner = AStarPlanner(robot, load_params(AStarParams, PARAMS_DIR / "global_planner.yaml",
                                                                "global_planner", dict(spec.global_planner_params) or None))
 
-    def run(self, episode: int) -> EpisodeRecord:
-        """Run episode ``episode`` of this cell and return its record."""
+    def run(self, episode: int, recording=None) -> EpisodeRecord:
+        """Run episode ``episode`` of this cell and return its record (``recording``: an
+        ``arena_eval.recording.HeadlessRecording`` that gets its messages)."""
         seed = episode_seed(self.spec.seed, self.spec.cell_index, episode)
+        tap = recording.tap(episode, self.sim.stamp) if recording is not None else None
         events = run_episode(self.sim, self.waypoint, self.global_planner, self.local_planner, seed, episode,
-                             codec_roundtrip=self.spec.codec_roundtrip, world=self.planner_world)
+                             codec_roundtrip=self.spec.codec_roundtrip, world=self.planner_world, tap=tap)
+        if recording is not None:
+            recording.episode_done(episode)
         collector = EpisodeCollector()
         records = list(collector.consume(events))
         if collector.errors or len(records) != 1:

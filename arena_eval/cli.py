@@ -42,6 +42,10 @@ def add_episode_options(p: argparse.ArgumentParser, *, required: bool, planner_h
     p.add_argument("--cell-index", type=int, default=0, help="cell index in a suite grid, for its seeds (default 0)")
     p.add_argument("--out", type=Path, help=out_help)
     p.add_argument("--resume", action="store_true", help="continue the run in --out (finished episodes are kept)")
+    p.add_argument("--record", action="store_true",
+                   help="record the contract's topics as a rosbag2 (MCAP) under OUT/bags/ (open it in Foxglove, "
+                        "ros2 bag play, or python -m arena_eval.replay)")
+    p.add_argument("--record-topics", metavar="T1,T2", help="with --record: only these topics (e.g. /odom,/scan,/arena/events)")
 
 
 def fail(message: str) -> int:

@@ -14,6 +14,11 @@ Per observation t_k, exactly as the lockstep graph does it (ARCHITECTURE.md, con
    /scan, /goal_pose, /subgoal, /local_plan (and /obstacles if it needs ground truth);
 4. the command crosses the wire (/cmd_vel) and the simulator steps.
 A terminal observation (goal, timeout) awaits no command.
+
+``tap(topic, msg)`` (headless recording) receives the messages the ROS graph would publish, built
+by the same codec calls the nodes make: the simulator's /odom, /scan, /clock, /obstacles per
+observation (the terminal one too), /goal_pose and its events; the global planner's /plan; the
+waypoint's /subgoal, /local_plan and replan events; the local planner's /cmd_vel.
 """
 from __future__ import annotations
 
@@ -56,10 +61,11 @@ def _codec(roundtrip: bool):
     return codec
 
 
-def waypoint_step(obs, waypoint, global_planner, world, codec, episode: int) -> tuple[np.ndarray, np.ndarray, list]:
+def waypoint_step(obs, waypoint, global_planner, world, codec, episode: int,
+                  tap: Callable[[str, Any], None] | None = None) -> tuple[np.ndarray, np.ndarray, list]:
     """The intermediate planner's answer to observation ``obs`` (already round-tripped).
 
-    Returns (subgoal (2,), local_plan (N, 2), events) in the map frame.
+    Returns (subgoal (2,), local_plan (N, 2), events) in the map frame; ``tap`` gets /plan.
     """
     events = []
     stamp = obs.stamp
@@ -74,6 +80,8 @@ def waypoint_step(obs, waypoint, global_planner, world, codec, episode: int) -> 
             # Unreachable for now: keep the old plan, if any, and retry after t_lim.
             waypoint.plan_failed(stamp)
         else:
+            if tap is not None:
+                tap("/plan", codec.encode_path(path, stamp))
             waypoint.set_plan(codec.roundtrip_plan(path, stamp), stamp)
         if reason != "initial":
             events.append(replan_event(episode, stamp, reason))
@@ -82,27 +90,47 @@ def waypoint_step(obs, waypoint, global_planner, world, codec, episode: int) -> 
     return np.asarray(subgoal, dtype=float), np.asarray(local_plan, dtype=float), events
 
 
+def _tap_observation(tap, codec, obs, scan_time: float) -> None:
+    """What the simulator node publishes for one observation."""
+    tap("/odom", codec.encode_odom(obs))
+    tap("/scan", codec.encode_scan(obs, scan_time))
+    tap("/clock", codec.encode_clock(obs.stamp))
+    tap("/obstacles", codec.encode_obstacles(obs.obstacles, obs.stamp))
+
+
 def run_episode(sim, waypoint, global_planner, local_planner, seed, episode: int,
                 codec_roundtrip: bool = True, world=None,
-                on_step: Callable[[Any], None] | None = None) -> list[dict]:
+                on_step: Callable[[Any], None] | None = None,
+                tap: Callable[[str, Any], None] | None = None) -> list[dict]:
     """Run one episode to its end; return all its events in order (episode_start ... episode_end).
 
     ``sim`` is an ``arena_sim.simulation.Simulation``; ``seed`` an int or SeedSequence (see
     arena_sim.seeds); ``world`` defaults to ``sim.world`` (the map the global planner
     sees). ``on_step(obs)`` is called with each observation the local planner gets.
     """
-    codec = _codec(codec_roundtrip)
+    codec = _codec(codec_roundtrip or tap is not None)
     world = world if world is not None else sim.world
     sim_obs, events = sim.reset(seed, episode)
     events = list(events)
+    scan_time = sim.robot.control_dt
+    if tap is not None:
+        for ev in events:
+            tap("/arena/events", codec.encode_event(ev))
+        tap("/goal_pose", codec.encode_goal(sim_obs.goal, sim_obs.stamp))
+        _tap_observation(tap, codec, sim_obs, scan_time)
     local_planner.reset()
     waypoint.reset(np.asarray(sim_obs.goal, dtype=float))
     needs_obstacles = bool(getattr(local_planner, "needs_obstacles", False))
     while not sim.done:
         t = sim_obs.stamp
         obs = codec.roundtrip_observation(sim_obs.replace(subgoal=None, local_plan=None, obstacles=None))
-        subgoal, local_plan, wp_events = waypoint_step(obs, waypoint, global_planner, world, codec, episode)
+        subgoal, local_plan, wp_events = waypoint_step(obs, waypoint, global_planner, world, codec, episode, tap)
         events.extend(wp_events)
+        if tap is not None:
+            for ev in wp_events:
+                tap("/arena/events", codec.encode_event(ev))
+            tap("/subgoal", codec.encode_subgoal(subgoal, t))
+            tap("/local_plan", codec.encode_path(local_plan, t))
         # What the local-planner node assembles from its topics for stamp t_k: the same
         # /odom, /scan, /goal_pose plus /subgoal, /local_plan (and /obstacles) as received.
         obstacles = None
@@ -113,7 +141,13 @@ def run_episode(sim, waypoint, global_planner, local_planner, seed, episode: int
         if on_step is not None:
             on_step(planner_obs)
         v, w = local_planner.compute(planner_obs)
+        if tap is not None:
+            tap("/cmd_vel", codec.encode_command(v, w, t))
         v, w = codec.roundtrip_command(v, w, planner_obs.stamp)[:2]
         sim_obs, step_events = sim.step(v, w)
         events.extend(step_events)
+        if tap is not None:
+            for ev in step_events:
+                tap("/arena/events", codec.encode_event(ev))
+            _tap_observation(tap, codec, sim_obs, scan_time)
     return events

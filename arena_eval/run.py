@@ -4,6 +4,7 @@
         --episodes 20 --seed 1 [--scenario FILE] [--out DIR] [--resume] \
         [--waypoint-mode spatial_horizon|subsample] [--cell-index K] [--planner-param KEY=VALUE] \
         [--global-planner-param KEY=VALUE] [--waypoint-param KEY=VALUE]
+        [--record [--record-topics T1,T2] | --record-episodes K1,K2]
 
 ``--map`` is a shipped map's name or the path of any map_server YAML (start and goal are
 then drawn from free space). With ``--out DIR`` it writes DIR/episodes.csv,
@@ -14,7 +15,8 @@ the planner's parameter file (``--planner drl --planner-param model_path=runs/NA
 evaluates a model of your own); ``--global-planner-param`` and ``--waypoint-param`` do the same for
 params/global_planner.yaml and params/waypoint.yaml (``--global-planner-param obstacle_layer=false``,
 ``--waypoint-param d_ahead=2.0``), so a what-if needs no edited parameter file; write such runs to
-their own ``--out``. Exit codes: 0 done, 2 bad input
+their own ``--out``. ``--record`` writes the topics the ROS graph would publish, through the codec
+and at the same sim stamps, as a rosbag2 (MCAP) under DIR/bags/ (``arena_eval.recording``). Exit codes: 0 done, 2 bad input
 (one line on stderr), 130 interrupted (finished episodes stay written).
 """
 from __future__ import annotations
@@ -41,6 +43,8 @@ def build_parser() -> cli.Parser:
                    help="override one key of params/global_planner.yaml (repeatable), e.g. obstacle_layer=false")
     p.add_argument("--waypoint-param", action="append", default=[], metavar="KEY=VALUE",
                    help="override one key of params/waypoint.yaml (repeatable), e.g. d_ahead=2.0")
+    p.add_argument("--record-episodes", metavar="K1,K2",
+                   help="record only these episodes, one bag each (OUT/bags/<cell>_ep<K>; implies --record)")
     return p
 
 
@@ -55,8 +59,12 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.resume and args.out is None:
         return cli.fail("--resume needs --out DIR (the run to continue)")
+    if (args.record or args.record_episodes) and args.out is None:
+        return cli.fail("--record writes its bags under --out DIR/bags/: give --out")
+    if args.record_topics is not None and not (args.record or args.record_episodes):
+        return cli.fail("--record-topics narrows a recording: give --record too")
     args.obstacles, args.speed = default_cell(args.scenario, args.obstacles, args.speed)
-    writer = None
+    writer = recording = None
     try:
         check_counts(episodes=(args.episodes, 1), seed=(args.seed, 0), cell_index=(args.cell_index, 0),
                      obstacles=(args.obstacles if args.obstacles is not None else 0, 0),
@@ -73,11 +81,17 @@ def main(argv: list[str] | None = None) -> int:
         if args.out is not None:
             writer = ResultsWriter(args.out, [key], resume=args.resume)
         todo = [k for k in range(args.episodes) if writer is None or not writer.done(key, k)]
+        if args.record or args.record_episodes:
+            from arena_eval.recording import HeadlessRecording, parse_episodes
+            from arena_sim.bag import RECORD_TOPICS, parse_topics
+            picked = parse_episodes(args.record_episodes, args.episodes) if args.record_episodes else None
+            topics = parse_topics(args.record_topics) if args.record_topics else RECORD_TOPICS
+            recording = HeadlessRecording(args.out, key.slug, runner.sim.world, topics, picked)
         rows = []
         with cli.progress(args.episodes, args.episodes - len(todo), key.slug) as bar:
             successes = 0
             for k in todo:
-                rec = runner.run(k)
+                rec = runner.run(k, recording)
                 if writer is not None:
                     writer.write(key, rec)
                 rows.append(parse_row(episode_row(key, rec)))
@@ -85,11 +99,18 @@ def main(argv: list[str] | None = None) -> int:
                 bar.set_postfix(success=f"{successes}/{len(rows)}", refresh=False)
                 bar.update(1)
         summaries = writer.finish() if writer is not None else aggregate(rows)
+        if recording is not None:
+            recording.finish(len(todo), runner.sim.stamp)
     except (ArenaError, KeyboardInterrupt) as e:
         return cli.stopped(e, args.out, writer)
+    finally:
+        if recording is not None:
+            recording.close()
     print(long_table(summaries))
     if args.out is not None:
         print(f"results in {args.out}/ (episodes.csv, summary.csv, trajectories/)")
+    if recording is not None and recording.paths:
+        print(f"bags: {', '.join(str(p) for p in recording.paths)}")
     return 0
 
 

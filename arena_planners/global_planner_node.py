@@ -36,8 +36,9 @@ from std_srvs.srv import Trigger
 from arena_planners.astar import PARAMS_FILE, PARAMS_NODE, AStarParams, AStarPlanner
 from arena_sim import codec
 from arena_sim.errors import PlanningError
-from arena_sim.node_toolkit import (core_parameters, core_source, errors_named, node_parameter, node_params_file,
-                                    params_source, run_node, step_subscription)
+from arena_sim.node_toolkit import (NOT_READY, core_parameters, core_source, errors_named, node_parameter,
+                                    node_params_file, params_source, run_node, step_subscription,
+                                    unmatched_publishers)
 from arena_sim.params import load_params
 from arena_sim.types import ROBOT_PARAMS_FILE, Observation, RobotParams
 
@@ -134,6 +135,10 @@ class GlobalPlannerNode(Node):
                     f.set_result(msg if s == stamp else None)
 
     def _on_reset(self, request, response):
+        unmatched = unmatched_publishers(self, (self._plan_pub,))
+        if unmatched:  # a recorder listed on /plan would miss the episode's first plan
+            response.success, response.message = False, f"{NOT_READY}: {'; '.join(unmatched)}"
+            return response
         self._scans.clear()
         self._newest_scan = -1
         for waiters in self._scan_waiters.values():

@@ -2,7 +2,8 @@
 
     python -m arena_sim.bringup [--map office] [--planner dwa|none|NAME] [--obstacles 10]
         [--speed 0.2] [--scenario FILE] [--episodes 20] [--seed 1] [--cell-index 0]
-        [--out DIR] [--resume] [--real-time-factor F] [--domain-id N] [--network]
+        [--out DIR] [--resume] [--record [--record-topics T1,T2]] [--real-time-factor F]
+        [--domain-id N] [--network]
 
 Nodes (each ``python -m <module> --ros-args --params-file params/<file> -p ...`` in its own
 session; those whose module is not installed are left out):
@@ -11,6 +12,7 @@ session; those whose module is not installed are left out):
   waypoint_generator  arena_waypoint.node                params/waypoint.yaml
   local_planner       arena_planners.node                params/<planner>.yaml (not with --planner none)
   evaluator           arena_eval.node                    params/evaluator.yaml, out_dir = --out
+  recorder            arena_sim.recorder_node            params/recorder.yaml (only with --record), bag in OUT/bags/
 The simulator waits for every started node (and for a /cmd_vel publisher), calls their
 ``~/reset`` services before each episode, and runs lockstep unless ``--real-time-factor``
 is given. With ``--planner none`` your own node drives /cmd_vel: in lockstep it answers
@@ -137,6 +139,11 @@ def check_options(args) -> None:
         raise ConfigError(f"--domain-id = {args.domain_id} must be in [0, 232]")
     if args.resume and args.out is None:
         raise ConfigError("--resume needs --out DIR (the run to continue)")
+    if args.record_topics is not None and not args.record:
+        raise ConfigError("--record-topics narrows a recording: give --record too")
+    if args.record_topics is not None:
+        from arena_sim.bag import parse_topics
+        parse_topics(args.record_topics)
     if args.planner != "none":
         from arena_planners.base import available, planner_class
         if args.planner not in available():
@@ -190,6 +197,13 @@ def plan_nodes(args, n_obstacles: int, speed: float) -> list[NodeSpec]:
                                dict(ros, out_dir=str(args.out), resume=bool(args.resume), planner=args.planner,
                                     map=str(args.map), obstacles=int(n_obstacles), speed=float(speed),
                                     seed=int(args.seed))))
+    if args.record:
+        from arena_eval.results import CellKey
+        from arena_sim.bag import BAG_DIR, RECORD_TOPICS, free_bag_path, parse_topics
+        slug = CellKey(args.planner, str(args.map), int(n_obstacles), float(speed), int(args.seed)).slug
+        topics = parse_topics(args.record_topics) if args.record_topics else RECORD_TOPICS
+        candidates.append(NodeSpec("recorder", "arena_sim.recorder_node", [PARAMS_DIR / "recorder.yaml"],
+                                   {"bag": str(free_bag_path(args.out / BAG_DIR, slug)), "topics": list(topics)}))
     others = [c for c in candidates if _module_exists(c.module)]
     sim = {"map": str(args.map), "scenario": str(args.scenario or ""), "episodes": args.episodes,
            "seed": args.seed, "cell_index": args.cell_index,
@@ -202,7 +216,7 @@ def plan_nodes(args, n_obstacles: int, speed: float) -> list[NodeSpec]:
     if skip:  # (rclpy cannot type an empty list parameter) the simulator leaves them out, the evaluator keeps their rows
         sim["skip_episodes"] = skip
     names = [c.name for c in others]
-    resets = [f"/{n}/reset" for n in names if n != "evaluator"]
+    resets = [f"/{n}/reset" for n in names if n not in ("evaluator", "recorder")]
     if resets:  # rclpy cannot type an empty list parameter
         sim["reset_services"] = resets
     if names:
@@ -359,6 +373,9 @@ def _run(args, launcher: Launcher) -> int:
           f"  results: {args.out}/ (episodes.csv, summary.csv, trajectories/)\n"
           f"  logs:    {log_dir}/\n"
           f"  inspect: python -m arena_sim.topic --domain-id {domain_id} list", flush=True)
+    recorder = next((s for s in specs if s.name == "recorder"), None)
+    if recorder is not None:
+        print(f"  bag:     {recorder.params['bag']}/ (MCAP; python -m arena_eval.replay BAG --episode K)", flush=True)
     if args.resume:
         print(f"  resume:  {len(skipped)} of {args.episodes} episode(s) already in {args.out / 'episodes.csv'}: "
               "not simulated again", flush=True)
