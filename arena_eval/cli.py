@@ -76,9 +76,9 @@ def stopped(error: BaseException, out_dir, writer) -> int:
     return fail(str(error))
 
 
-def progress(total: int, initial: int, desc: str):
+def progress(total: int, initial: int, desc: str, unit: str = "ep"):
     from tqdm import tqdm
-    return tqdm(total=total, initial=initial, desc=desc, unit="ep", dynamic_ncols=True, file=sys.stderr)
+    return tqdm(total=total, initial=initial, desc=desc, unit=unit, dynamic_ncols=True, file=sys.stderr)
 
 
 def stop_on_sigterm() -> None:
