@@ -15,6 +15,10 @@ replans); /cmd_vel back.
 Baseline, in this process: the same cell's episodes headless (``arena_eval.cell.CellRunner``,
 codec round trips on, no DDS), for the ratio graph / headless.
 Last line: ``RESULT lockstep_graph_dwa_steps_per_s=<median> steps/s``.
+
+``--record``: each repeat runs the graph twice, plain and with ``--record`` (the recorder node
+writing every contract topic to an MCAP bag), and reports the ratio recorded / plain of the
+lockstep rate and the bag's size per minute of sim time.
 """
 from __future__ import annotations
 
@@ -64,8 +68,20 @@ def _nodes_of(launcher_pid: int) -> dict[str, int]:
     return out
 
 
-def graph_run(args, domain_id: int) -> tuple[float, dict[str, float]]:
-    """One lockstep run: (steps/s over the timed window, {node: CPU ms per step})."""
+def _bag_size_per_sim_minute(out: Path) -> float:
+    """MB per minute of sim time of the bag under ``out``/bags/ (sizes and duration from the bag)."""
+    import yaml
+    bags = [p for p in (out / "bags").glob("*") if p.is_dir()]
+    if not bags:
+        return float("nan")
+    meta = yaml.safe_load((bags[0] / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    size = sum(f.stat().st_size for f in bags[0].glob("*.mcap"))
+    return size / 1e6 / max(meta["duration"]["nanoseconds"] / 60e9, 1e-9)
+
+
+def graph_run(args, domain_id: int, record: bool = False) -> tuple[float, dict[str, float], float]:
+    """One lockstep run: (steps/s over the timed window, {node: CPU ms per step}, bag MB per
+    sim minute or NaN)."""
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
@@ -98,6 +114,7 @@ def graph_run(args, domain_id: int) -> tuple[float, dict[str, float]]:
         cmd = [sys.executable, "-m", "arena_sim.bringup", "--map", args.map, "--planner", "dwa",
                "--obstacles", str(args.obstacles), "--speed", str(args.speed), "--episodes", "1000",
                "--seed", str(args.seed), "--out", str(Path(tmp) / "out"), "--domain-id", str(domain_id)]
+        cmd += ["--record"] if record else []
         proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         try:
             finished = done.wait(timeout=args.timeout)
@@ -112,11 +129,12 @@ def graph_run(args, domain_id: int) -> tuple[float, dict[str, float]]:
             spin.join(timeout=5)
             node.destroy_node()
             rclpy.try_shutdown(context=ctx)
+        size = _bag_size_per_sim_minute(Path(tmp) / "out") if record and finished else float("nan")
     if not finished:
         raise SystemExit(f"the graph made {len(stamps)} of {total} steps within {args.timeout} s:\n{err[-2000:]}")
     window = stamps[total - 1] - stamps[args.warmup - 1]
     cpu = {n: 1e3 * (marks["cpu1"].get(n, 0.0) - t0) / args.steps for n, t0 in marks["cpu0"].items()}
-    return args.steps / window, cpu
+    return args.steps / window, cpu, size
 
 
 def headless_rate(args) -> float:
@@ -147,17 +165,27 @@ def main() -> int:
     p.add_argument("--warmup", type=int, default=50, help="steps before the timing starts")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--timeout", type=float, default=300.0, help="wall seconds a repeat may take")
+    p.add_argument("--record", action="store_true", help="also run each repeat with --record: the recording's cost")
     args = p.parse_args()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
     import random
-    rates, cpus = [], []
+    rates, cpus, ratios, sizes = [], [], [], []
     for r in range(args.repeats):
         domain_id = random.SystemRandom().randrange(120, 230)
-        rate, cpu = graph_run(args, domain_id)
+        rate, cpu, _ = graph_run(args, domain_id)
         rates.append(rate)
         cpus.append(cpu)
         print(f"repeat {r + 1}/{args.repeats}: {rate:.1f} steps/s (load average {os.getloadavg()[0]:.2f})", flush=True)
+        if args.record:
+            rec_rate, _, size = graph_run(args, random.SystemRandom().randrange(120, 230), record=True)
+            ratios.append(rec_rate / rate)
+            sizes.append(size)
+            print(f"  recorded: {rec_rate:.1f} steps/s, recorded / plain = {rec_rate / rate:.3f}, "
+                  f"bag {size:.2f} MB per sim minute", flush=True)
+    if args.record:
+        print(f"recording: rate recorded / plain = {statistics.median(ratios):.3f} (median of {len(ratios)}), "
+              f"bag {statistics.median(sizes):.2f} MB per minute of sim time")
     names = sorted({n for c in cpus for n in c})
     print("CPU ms per step (median over repeats): " + ", ".join(
         f"{n} {statistics.median(c.get(n, 0.0) for c in cpus):.2f}" for n in names), flush=True)

@@ -16,7 +16,7 @@ import pytest
 
 from arena_sim.params import REPO_ROOT
 
-PLACEHOLDERS = {"N": "1", "K": "0", "S": "1", "F": "1.0", "M_PER_S": "0.2", "TOPIC": "/odom"}
+PLACEHOLDERS = {"N": "1", "K": "0", "S": "1", "F": "1.0", "M_PER_S": "0.2", "TOPIC": "/odom", "T": "5.0"}
 
 
 def readme_commands() -> list[str]:
@@ -68,7 +68,8 @@ COMMANDS = readme_commands()
 def test_readme_shows_the_main_commands():
     modules = {c.split()[0] for c in COMMANDS}
     assert {"arena_sim.bringup", "arena_eval.run", "arena_eval.suite", "arena_eval.tables", "arena_eval.plots",
-            "arena_planners.drl.train", "arena_eval.select", "arena_sim.topic", "arena_eval.drill"} <= modules
+            "arena_planners.drl.train", "arena_eval.select", "arena_sim.topic", "arena_eval.drill",
+            "arena_eval.replay"} <= modules
 
 
 @pytest.mark.parametrize("command", COMMANDS)
