@@ -26,7 +26,7 @@ BUILTIN = {
     "mpc": "arena_planners.mpc",
     "teb": "arena_planners.teb",
     "drl": "arena_planners.drl.planner",
-    "cadrl": "arena_planners.cadrl",
+    "cadrl": "arena_planners.cadrl.planner",
 }
 
 _REGISTRY: dict[str, type["LocalPlanner"]] = {}

@@ -528,6 +528,14 @@ class BatchedSimulation:
         return self._episode_end(i, reason)
 
     # --- views ---------------------------------------------------------------------
+    @property
+    def obstacles(self) -> np.ndarray:
+        """(n, K, 5) x, y, vx, vy, radius of every world's obstacles now; world i's first
+        ``n_obs[i]`` rows are real (a read-only view)."""
+        view = self._obs.view()
+        view.flags.writeable = False
+        return view
+
     def observation(self, i: int) -> Observation:
         """Observation of world i now (copies)."""
         k = int(self.n_obs[i])

@@ -50,6 +50,8 @@ def _layer(layer: nn.Linear, std: float = math.sqrt(2.0)) -> nn.Linear:
 class ActorCritic(nn.Module):
     """FC -> FC -> GRU -> (policy mean, value); a state-independent log std."""
 
+    FORMAT = MODEL_FORMAT
+
     def __init__(self, config: NetworkConfig = NetworkConfig()):
         super().__init__()
         self.config = config
@@ -125,35 +127,48 @@ class ActorCritic(nn.Module):
 
 
 # -- model files ---------------------------------------------------------------------------------
-def save_model(path: str | Path, net: ActorCritic, meta: dict | None = None) -> None:
+# format -> (config class, network class, the planner's name in messages). The learned planners'
+# networks register here, so one loader reads and checks any of their model files.
+NETWORKS: dict[str, tuple[type, type, str]] = {}
+
+
+def register_network(fmt: str, config_cls: type, net_cls: type, label: str) -> None:
+    NETWORKS[fmt] = (config_cls, net_cls, label)
+
+
+def save_model(path: str | Path, net: nn.Module, meta: dict | None = None) -> None:
     """Write the weights and the network config (plain types only) to ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     torch.save(model_dict(net, meta), path)
 
 
-def load_model(path: str | Path) -> tuple[ActorCritic, dict]:
-    """Load a model file written by ``save_model`` (or a training checkpoint).
+def load_model(path: str | Path, expect: str = MODEL_FORMAT) -> tuple[nn.Module, dict]:
+    """Load a model file written by ``save_model`` (or a training checkpoint) of format ``expect``.
 
     Returns (network in eval mode, meta). Raises ConfigError on a missing, unreadable or foreign
-    file, naming the path.
+    file, or a model of another planner, naming the path.
     """
     path = Path(path)
+    label = NETWORKS[expect][2]
     if not path.is_file():
-        raise ConfigError(f"{path}: DRL model file not found")
+        raise ConfigError(f"{path}: {label} model file not found")
     try:
         data = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as e:  # noqa: BLE001 - any unpickling failure is a bad file for the user
-        raise ConfigError(f"{path}: {_load_failure(path, e)}") from None
+        raise ConfigError(f"{path}: {_load_failure(path, e, label)}") from None
     if isinstance(data, dict) and "model" in data and isinstance(data["model"], dict):
         data = data["model"]  # a training checkpoint holds the model under "model"
-    if not isinstance(data, dict) or data.get("format") != MODEL_FORMAT:
-        raise ConfigError(f"{path}: not a DRL model file (expected format '{MODEL_FORMAT}')")
+    fmt = data.get("format") if isinstance(data, dict) else None
+    if fmt != expect:
+        other = f", it is a {NETWORKS[fmt][2]} model" if fmt in NETWORKS else ""
+        raise ConfigError(f"{path}: not a {label} model file (expected format '{expect}'{other})")
+    config_cls, net_cls, _ = NETWORKS[fmt]
     try:
-        net = ActorCritic(NetworkConfig(**data["config"]))
+        net = net_cls(config_cls(**data["config"]))
         net.load_state_dict(data["state_dict"])
     except (TypeError, KeyError, RuntimeError) as e:
-        raise ConfigError(f"{path}: DRL model does not match the network ({_mismatch(e)})") from None
+        raise ConfigError(f"{path}: {label} model does not match the network ({_mismatch(e)})") from None
     net.eval()
     return net, dict(data.get("meta", {}))
 
@@ -173,26 +188,29 @@ def _mismatch(e: Exception) -> str:
     return f"{type(e).__name__} while loading its weights"
 
 
-def _load_failure(path: Path, e: Exception) -> str:
+def _load_failure(path: Path, e: Exception, label: str = "DRL") -> str:
     """What a file torch could not load is not, in one line of our words (torch's own message
     is many lines long and advises unsafe loading, which this project never does)."""
     import zipfile
     text = str(e)
     if isinstance(e, (EOFError, OSError)) or path.stat().st_size == 0:
-        return "not a DRL model file (empty, cut short or unreadable)"
+        return f"not a {label} model file (empty, cut short or unreadable)"
     if not zipfile.is_zipfile(path):  # torch.save writes a zip archive
-        return "not a DRL model file (not a file written by torch.save; is it the right path?)"
+        return f"not a {label} model file (not a file written by torch.save; is it the right path?)"
     if "Weights only load failed" in text or "weights_only" in text:
-        return ("not a weights-only DRL model: it holds Python objects beyond tensors, and such a file "
+        return (f"not a weights-only {label} model: it holds Python objects beyond tensors, and such a file "
                 "could run code when loaded, so it is refused")
-    return "not a DRL model file (torch could not read its archive)"
+    return f"not a {label} model file (torch could not read its archive)"
 
 
-def model_dict(net: ActorCritic, meta: dict | None = None) -> dict:
+def model_dict(net: nn.Module, meta: dict | None = None) -> dict:
     """The dict ``save_model`` writes, for embedding in a training checkpoint."""
-    return {"format": MODEL_FORMAT, "config": asdict(net.config), "meta": dict(meta or {}),
+    return {"format": net.FORMAT, "config": asdict(net.config), "meta": dict(meta or {}),
             "state_dict": {k: v.detach().clone() for k, v in net.state_dict().items()}}
 
 
 def to_tensor(x: np.ndarray) -> torch.Tensor:
     return torch.as_tensor(np.asarray(x, dtype=np.float32))
+
+
+register_network(MODEL_FORMAT, NetworkConfig, ActorCritic, "DRL")

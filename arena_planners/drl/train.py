@@ -1,10 +1,14 @@
-"""Train the ARENA agent: ``python -m arena_planners.drl.train --config params/drl_train.yaml --out runs/NAME``.
+"""Train a learned planner: ``python -m arena_planners.drl.train --config params/drl_train.yaml --out runs/NAME``.
+
+``train.network`` picks it: ``arena`` (ARENA, on the scan; params/drl_train.yaml) or ``cadrl``
+(CADRL, on the other agents; params/cadrl_train.yaml). Both use the same environment, PPO,
+curriculum and worlds; only the observation, the network and the reward's values differ.
 
 Writes into ``--out``: ``config.yaml`` (every value used), ``progress.csv`` (one row per PPO update:
 reward, success, collision and timeout rates, curriculum stage, env-steps/s, losses),
 ``learning_curve.png``, ``curriculum.log`` (every stage change), ``checkpoint.pt`` (weights,
 optimiser, random-generator and curriculum state, every ``checkpoint_every`` updates) and
-``model.pt`` (the policy alone, what the ``drl`` planner loads), and ``changes.log`` when a
+``model.pt`` (the policy alone, what the ``drl`` or ``cadrl`` planner loads), and ``changes.log`` when a
 resume changed parameters (``--set section.key=value``).
 
 Exact resume: every ``checkpoint_every`` updates all worlds restart with episode seeds derived
@@ -48,8 +52,11 @@ class TrainParams:
     checkpoint_every: int = param(20, 1, 10**6, help="PPO updates between checkpoints (and world restarts)")
     torch_threads: int = param(1, 1, 256, help="torch.set_num_threads (fixed, for reproducible numbers)")
     plot_every: int = param(20, 1, 10**6, help="PPO updates between learning-curve redraws")
+    network: str = param("arena", choices=("arena", "cadrl"),
+                         help="arena: ARENA's FC + GRU network on the scan (env.observation scan); cadrl: "
+                              "CADRL's agent reader (env.observation agents)")
     network_fc_size: int = param(128, 8, 4096, help="width of the two fully connected layers")
-    network_memory_size: int = param(64, 4, 4096, help="GRU hidden size")
+    network_memory_size: int = param(64, 4, 4096, help="GRU hidden size (cadrl: of the agent reader)")
     network_log_std_init: float = param(-0.5, -10.0, 2.0, help="initial log std of the normalised action")
     snapshot_every: int = param(0, 0, 10**6, help="PPO updates between kept copies of the policy "
                                 "(snapshots/model_UPDATE.pt, and the run's last update; to pick the best one afterwards); 0: none")
@@ -105,6 +112,10 @@ def load_config(path: str | Path, overrides: dict[str, dict] | None = None) -> T
         mapping = dict(sec["ros__parameters"])
         mapping.update((overrides or {}).get(name, {}))
         built[name] = from_mapping(cls, mapping, f"{path} [{name}]")
+    want = {"arena": "scan", "cadrl": "agents"}[built["train"].network]
+    if built["env"].observation != want:
+        raise ConfigError(f"{path}: train.network {built['train'].network} reads env.observation {want}, "
+                          f"not {built['env'].observation}")
     return TrainConfig(**built)
 
 
@@ -161,7 +172,7 @@ def _fmt(v):
     return v
 
 
-def plot_learning_curve(csv_path: Path, png_path: Path) -> None:
+def plot_learning_curve(csv_path: Path, png_path: Path, title: str = "ARENA PPO+GRU training") -> None:
     """Success, collision and timeout rates, mean episode reward and curriculum stage over env steps."""
     import matplotlib
     matplotlib.use("Agg")
@@ -192,17 +203,32 @@ def plot_learning_curve(csv_path: Path, png_path: Path) -> None:
     axes[2].set_ylabel("curriculum stage")
     axes[2].set_xlabel("environment steps [millions]")
     hours = float(rows[-1]["time_s"]) / 3600
-    fig.suptitle(f"ARENA PPO+GRU training ({float(rows[-1]['env_steps']) / 1e6:.1f} M steps, {hours:.2f} h)")
+    fig.suptitle(f"{title} ({float(rows[-1]['env_steps']) / 1e6:.1f} M steps, {hours:.2f} h)")
     fig.tight_layout()
     fig.savefig(png_path, dpi=90)
     plt.close(fig)
 
 
 # -- the run ---------------------------------------------------------------------------------------
-def network_config(cfg: TrainConfig, robot: RobotParams) -> NetworkConfig:
+def network_config(cfg: TrainConfig, robot: RobotParams):
+    """The config of this run's network: ARENA's ``NetworkConfig`` or CADRL's ``CadrlConfig``."""
+    t = cfg.train
+    if t.network == "cadrl":
+        from arena_planners.cadrl.network import CadrlConfig
+        return CadrlConfig(max_agents=cfg.env.max_agents, sense_range=cfg.env.sense_range,
+                           agent_size=t.network_memory_size, fc_size=t.network_fc_size,
+                           log_std_init=t.network_log_std_init)
     return NetworkConfig(scan_size=cfg.env.scan_size, range_max=robot.lidar_range_max,
-                         fc_size=cfg.train.network_fc_size, memory_size=cfg.train.network_memory_size,
-                         log_std_init=cfg.train.network_log_std_init)
+                         fc_size=t.network_fc_size, memory_size=t.network_memory_size,
+                         log_std_init=t.network_log_std_init)
+
+
+def build_network(cfg: TrainConfig, robot: RobotParams):
+    config = network_config(cfg, robot)
+    if cfg.train.network == "cadrl":
+        from arena_planners.cadrl.network import CadrlNetwork
+        return CadrlNetwork(config)
+    return ActorCritic(config)
 
 
 def load_init_model(cfg: TrainConfig, robot: RobotParams) -> tuple[ActorCritic, dict]:
@@ -210,8 +236,8 @@ def load_init_model(cfg: TrainConfig, robot: RobotParams) -> tuple[ActorCritic, 
     trained policy on new worlds). Its log std is one of its weights, so only the starting
     value ``network_log_std_init`` may differ."""
     path = cfg.train.init_from
-    src, meta = load_model(Path(path).expanduser())
     want = network_config(cfg, robot)
+    src, meta = load_model(Path(path).expanduser(), expect=build_network(cfg, robot).FORMAT)
     if replace(src.config, log_std_init=want.log_std_init) != want:
         raise ConfigError(f"train.init_from {path}: its network {src.config} differs from this run's {want}")
     return src, meta
@@ -270,7 +296,7 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, robot
     csv_path = out / "progress.csv"
     _check_run_folder(out, resume)
     torch.manual_seed(cfg.train.seed)
-    net = ActorCritic(network_config(cfg, robot))
+    net = build_network(cfg, robot)
     if init is not None:
         src, meta = init
         net.load_state_dict(src.state_dict())
@@ -324,7 +350,8 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, progress: bool, log, robot
             done = ppo.global_step >= total
             _save(cfg, out, net, ppo, curriculum, elapsed, done)
             if ppo.updates % cfg.train.plot_every == 0 or done:
-                plot_learning_curve(csv_path, out / "learning_curve.png")
+                plot_learning_curve(csv_path, out / "learning_curve.png",
+                                    "ARENA PPO+GRU training" if cfg.train.network == "arena" else "CADRL PPO training")
     finally:
         if bar is not None:
             bar.close()
@@ -419,7 +446,9 @@ def _save(cfg: TrainConfig, out: Path, net, ppo: PPO, curriculum: Curriculum, el
     """model.pt and checkpoint.pt every checkpoint_every updates (model.pt at the end too), a
     snapshot every snapshot_every updates and at the end."""
     meta = {"env_steps": ppo.global_step, "updates": ppo.updates, "stage": curriculum.index,
-            "scan_size": cfg.env.scan_size, "seed": cfg.train.seed}
+            "seed": cfg.train.seed}
+    if cfg.train.network == "arena":
+        meta["scan_size"] = cfg.env.scan_size
     # The end of the run is kept too: a later --resume --total-steps overwrites model.pt.
     if cfg.train.snapshot_every and (ppo.updates % cfg.train.snapshot_every == 0 or done):
         save_model(out / "snapshots" / f"model_{ppo.updates:06d}.pt", net, meta)

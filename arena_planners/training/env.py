@@ -4,10 +4,13 @@ Importing this module registers ``Arena-v0`` (``gymnasium.make("Arena-v0")`` for
 ``gymnasium.make_vec("Arena-v0", num_envs=64, vectorization_mode="vector_entry_point")`` or
 ``ArenaVectorEnv(64, ...)`` for many worlds stepped in one call of the batched simulator).
 
-- Observation (float32): the 360-beam scan downsampled to ``scan_size`` values by the minimum over
-  each bin (paper: 344; ``scan_size = 360`` keeps the full scan), ``+inf`` clipped to range_max,
-  then the subgoal's distance [m] and angle [rad] in the robot frame
-  (arena_planners.drl.observation, shared with the deployed planner).
+- Observation (float32), ``env.observation``: ``scan`` (ARENA) is the 360-beam scan downsampled to
+  ``scan_size`` values by the minimum over each bin (paper: 344; ``scan_size = 360`` keeps the full
+  scan), ``+inf`` clipped to range_max, then the subgoal's distance [m] and angle [rad] in the
+  robot frame (arena_planners.drl.observation, shared with the deployed planner); ``agents``
+  (CADRL) is the subgoal, the robot's speed and radius and the dynamic obstacles within
+  ``sense_range`` (arena_planners.cadrl.observation), with no lidar; its danger term then reads
+  the gap to the nearest agent instead of the nearest scan hit.
 - Action: normalised ``[-1, 1]^2``, scaled here to v in [0, v_max] (0.3 m/s) and w in
   [-w_max, w_max] (2.7 rad/s) from params/robot.yaml.
 - Reward: the paper's terms, plus an optional time cost (arena_planners.drl.reward); each term's
@@ -36,6 +39,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from arena_planners.astar import AStarParams, AStarPlanner
+from arena_planners.cadrl.observation import agent_observation, nearest_clearance
+from arena_planners.cadrl.observation import obs_size as cadrl_obs_size
 from arena_planners.drl.observation import action_to_command, observation_vector
 from arena_planners.drl.reward import RewardParams, reward_terms, total
 from arena_planners.drl.subgoals import BatchedWaypoints
@@ -72,6 +77,11 @@ class EnvParams:
                                  "meet head-on or cross); the rest wander randomly")
     lane_length: tuple[float, float] = param((3.0, 8.0), 0.5, 100.0, help="lane length range [m]")
     sim_threads: int = param(0, 0, 256, help="simulator threads (0: the simulator's choice; results do not depend on it)")
+    observation: str = param("scan", choices=("scan", "agents"),
+                             help="scan: ARENA's input (downsampled lidar + subgoal); agents: CADRL's (the "
+                                  "obstacles' states + subgoal, no lidar; arena_planners.cadrl.observation)")
+    max_agents: int = param(20, 1, 256, help="agents observation: agent slots (the closest in range are kept)")
+    sense_range: float = param(6.0, 0.5, 100.0, help="agents observation: agents farther than this [m] are unseen")
 
     def __post_init__(self):
         if self.goal_distance_min > self.goal_distance_max:
@@ -119,10 +129,14 @@ class ArenaWorlds:
         self._corridors: list[Corridor | None] = [None] * self.n
         self.drawer = EpisodeDrawer(self.env, self.world_params, self.robot.radius)
         self.subgoal = np.zeros((self.n, 2))
-        s = self.env.scan_size
-        low = np.concatenate([np.zeros(s), [0.0, -np.pi]]).astype(np.float32)
-        high = np.concatenate([np.full(s, self.range_max), [np.inf, np.pi]]).astype(np.float32)
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        if self.env.observation == "agents":
+            size = cadrl_obs_size(self.env.max_agents)
+            self.observation_space = spaces.Box(-np.inf, np.inf, (size,), dtype=np.float32)
+        else:
+            s = self.env.scan_size
+            low = np.concatenate([np.zeros(s), [0.0, -np.pi]]).astype(np.float32)
+            high = np.concatenate([np.full(s, self.range_max), [np.inf, np.pi]]).astype(np.float32)
+            self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
 
     # -- episodes ---------------------------------------------------------------------------------
@@ -173,8 +187,11 @@ class ArenaWorlds:
         self.subgoal[mask] = wp.update(sim.pose, sim.stamp, mask)[mask]
 
     def observations(self, idx=slice(None)) -> np.ndarray:
-        sim = self.sim
-        return observation_vector(sim.scan[idx], sim.pose[idx], self.subgoal[idx], self.env.scan_size, self.range_max)
+        sim, e = self.sim, self.env
+        if e.observation == "agents":
+            return agent_observation(sim.pose[idx], sim.vel[idx], self.subgoal[idx], sim.obstacles[idx],
+                                     sim.n_obs[idx], self.robot.radius, e.max_agents, e.sense_range)
+        return observation_vector(sim.scan[idx], sim.pose[idx], self.subgoal[idx], e.scan_size, self.range_max)
 
     def command(self, actions: np.ndarray) -> np.ndarray:
         """Normalised actions (n, 2) in [-1, 1] -> (v, w) commands in the robot's limits."""
@@ -187,7 +204,10 @@ class ArenaWorlds:
         r = self.sim.step(self.command(actions))
         self.update_subgoals(np.ones(self.n, dtype=bool))
         obs = self.observations()
-        min_clearance = np.minimum(r.scan.min(axis=1), self.range_max) - self.robot.radius
+        if self.env.observation == "agents":  # the danger zone is what the agent sees: the other agents
+            min_clearance = np.minimum(nearest_clearance(obs, self.env.max_agents), self.range_max)
+        else:
+            min_clearance = np.minimum(r.scan.min(axis=1), self.range_max) - self.robot.radius
         terms = reward_terms(self.reward_params, prev_pos, r.pose[:, :2], prev_sub, min_clearance,
                              r.reason == GOAL, r.collided > 0, r.reason == TIMEOUT)
         return obs, total(terms), r.terminated, r.truncated, terms, r.reason
