@@ -3,6 +3,8 @@
     python -m arena_eval.select runs/NAME/snapshots/*.pt --map office --obstacles 10 \
         --speed 0.2 --episodes 40 --seed 1 --seed 2 --cell-index 4 --out runs/NAME/select.csv
 
+``--planner cadrl`` chooses among CADRL models the same way (default ``drl``, ARENA).
+
 A policy's success can move by tens of points between checkpoints a few hundred updates apart,
 and the best of many checkpoints on one seed is mostly luck: so every model runs on every
 ``--seed`` (suite seeds; with ``--cell-index`` the episodes are those of that suite cell), and
@@ -24,12 +26,15 @@ COLUMNS = ("model", "map", "obstacles", "speed", "seed", "cell_index", "episodes
            "timeouts", "collisions", "time_s")
 
 
+PLANNERS = ("drl", "cadrl")  # the learned planners, whose model files this chooses among
+
+
 def evaluate(model: str, map_: str, obstacles: int, speed: float, seed: int, cell_index: int,
-             episodes: int, bar=None) -> dict:
+             episodes: int, bar=None, planner: str = "drl") -> dict:
     """One row: the model on ``episodes`` episodes of one cell (headless, as arena_eval.run)."""
     from arena_eval.cell import CellRunner, CellSpec
 
-    runner = CellRunner(CellSpec("drl", map_, obstacles, speed, seed, cell_index, codec_roundtrip=False,
+    runner = CellRunner(CellSpec(planner, map_, obstacles, speed, seed, cell_index, codec_roundtrip=False,
                                  planner_params=(("model_path", model),)))
     recs = []
     for k in range(episodes):
@@ -85,6 +90,7 @@ def ranking(rows: list[dict]) -> str:
 def main(argv: list[str] | None = None) -> int:
     p = cli.Parser(prog="python -m arena_eval.select", description=__doc__.splitlines()[0])
     p.add_argument("models", nargs="+", help="model files (model.pt, snapshots/model_*.pt, checkpoints)")
+    p.add_argument("--planner", choices=PLANNERS, default="drl", help="the learned planner the models are of (default drl)")
     p.add_argument("--map", default="office", help="shipped map name or map_server YAML (default office)")
     p.add_argument("--obstacles", type=int, default=10)
     p.add_argument("--speed", type=float, default=0.2, help="obstacle speed [m/s]")
@@ -104,9 +110,12 @@ def main(argv: list[str] | None = None) -> int:
         return _key({"model": model, "map": args.map, "obstacles": args.obstacles, "speed": args.speed, "seed": seed,
                      "cell_index": args.cell_index, "episodes": args.episodes})
     try:
-        from arena_planners.drl.network import load_model
+        from arena_planners.drl.network import MODEL_FORMAT, load_model
+        fmt = MODEL_FORMAT
+        if args.planner == "cadrl":
+            from arena_planners.cadrl.network import CADRL_FORMAT as fmt
         for m in args.models:
-            load_model(m)  # every file is a loadable model before anything runs
+            load_model(m, expect=fmt)  # every file is a loadable model of the planner before anything runs
         rows = read_rows(args.out)
         done = {_key(r) for r in rows}
         todo = [(m, s) for m in args.models for s in seeds if run_key(m, s) not in done]
@@ -118,7 +127,8 @@ def main(argv: list[str] | None = None) -> int:
             if new_file:
                 w.writeheader()
             for m, s in todo:
-                row = evaluate(m, args.map, args.obstacles, args.speed, s, args.cell_index, args.episodes, bar)
+                row = evaluate(m, args.map, args.obstacles, args.speed, s, args.cell_index, args.episodes, bar,
+                               args.planner)
                 w.writerow(row)
                 f.flush()
                 rows.append({k: str(v) for k, v in row.items()})

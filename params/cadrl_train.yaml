@@ -6,21 +6,21 @@
 train:
   ros__parameters:
     network: cadrl
-    seed: 0
+    seed: 20261218
     checkpoint_every: 20
     torch_threads: 1
     plot_every: 20
     network_fc_size: 128        # two fully connected layers
     network_memory_size: 64     # GRU hidden size of the agent reader
     network_log_std_init: -0.5
-    snapshot_every: 40
+    snapshot_every: 120          # about 1 M env steps between kept policies (checkpoint choice on tuning seeds)
     init_from: ""
 ppo:
   ros__parameters:
-    gamma: 0.9
+    gamma: 0.99                 # as the shipped ARENA model (docs/experiments/drl_burger.yaml)
     gae_lambda: 0.95
-    learning_rate: 0.00025
-    anneal_lr: false
+    learning_rate: 0.001
+    anneal_lr: true
     adam_eps: 0.00001
     clip_coef: 0.2
     clip_vloss: true
@@ -34,7 +34,7 @@ ppo:
     vf_coef: 0.5
     norm_adv: true
     target_kl: 0.0
-    total_steps: 6000000
+    total_steps: 15000000        # about 30-40 min here beside an evaluation run
 env:
   ros__parameters:
     observation: agents
@@ -70,7 +70,7 @@ curriculum:
     stage_walls: [0, 0, 0, 0, 0, 0, 0]
     start_stage: 0
     window: 200
-    up_threshold: 0.85
+    up_threshold: 0.75
     down_threshold: 0.5
 worlds:
   ros__parameters:
