@@ -68,7 +68,7 @@ def reading(summaries: Iterable[dict], paper: dict | None = None) -> list[str]:
     for p in others:
         text, real = _gap(ref, _rate(of[p]))
         gaps.append(f"{p} {text}" + ("" if real else ", inside the noise"))
-    out.append("**ARENA minus each conventional planner** (success, all episodes): " + "; ".join(gaps) + ".")
+    out.append("**ARENA minus each other planner** (success, all episodes): " + "; ".join(gaps) + ".")
 
     def per100(rows):
         n = sum(int(r["episodes"]) for r in rows)
@@ -122,7 +122,30 @@ def reading(summaries: Iterable[dict], paper: dict | None = None) -> list[str]:
         maps.append(f"{map_}: ARENA minus {best} (the best other there) {text}" + ("" if real else ", inside the noise"))
     if maps:
         out.append("**Per map:** " + "; ".join(maps) + ".")
+    if "cadrl" in planners:
+        out.append(_one_speed_reading(of["cadrl"], paper))
     return out
+
+
+def _one_speed_reading(rows: list[dict], paper: dict) -> str:
+    """CADRL per obstacle speed against the paper's CADRL (trained at one speed, 0.2 m/s), and
+    whether its success falls from the slowest to the fastest obstacles, as the paper found."""
+    speeds = sorted({float(r["speed"]) for r in rows})
+    parts = []
+    for v in speeds:
+        k, n = _rate(r for r in rows if float(r["speed"]) == v)
+        cells = [val["success_pct"] for (b, name, pv, _), val in paper.items()
+                 if b == "cell" and name == "CADRL" and pv == v]
+        ref = sum(cells) / len(cells) if cells else math.nan
+        parts.append(f"{v:g} m/s {_pct(k, n)} % (paper {ref:.1f}, {100 * k / n - ref:+.1f})")
+    slow = _rate(r for r in rows if float(r["speed"]) == speeds[0])
+    fast = _rate(r for r in rows if float(r["speed"]) == speeds[-1])
+    text, real = _gap(fast, slow)
+    trend = ("lower at the fastest obstacles, as in the paper" if real and fast[0] / fast[1] < slow[0] / slow[1]
+             else "higher at the fastest obstacles, unlike the paper" if real else
+             "no change from the slowest to the fastest obstacles beyond the noise, unlike the paper")
+    return (f"**CADRL per obstacle speed** (trained at 0.2 m/s; means over its cells, ours against the paper's): "
+            + "; ".join(parts) + f". {speeds[-1]:g} minus {speeds[0]:g} m/s: {text}, {trend}.")
 
 
 def readme_block(summaries: Iterable[dict]) -> str:

@@ -83,3 +83,14 @@ def test_a_readme_without_exactly_one_marker_pair_is_a_one_line_error(tmp_path, 
     r = subprocess.run([sys.executable, "-m", "arena_eval.tables", str(out), "--readme", str(readme)],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "--paper" in r.stderr
+
+
+def test_cadrl_is_read_per_speed_against_the_papers_cadrl():
+    rows = grid("cadrl", 95.0)
+    for r in rows:
+        r["success_pct"] = {0.1: 95.0, 0.2: 90.0, 0.3: 60.0}[r["speed"]]
+    text = bullet(reading(grid("drl", 95.0) + rows), "CADRL per obstacle speed")
+    # The paper's CADRL at 0.3 m/s: 86.5, 75, 62 over 5/10/20 obstacles, mean 74.5.
+    assert "0.3 m/s 60.0 % (paper 74.5, -14.5)" in text and "lower at the fastest obstacles, as in the paper" in text
+    flat = bullet(reading(grid("drl", 95.0) + grid("cadrl", 90.0)), "CADRL per obstacle speed")
+    assert "no change from the slowest to the fastest obstacles beyond the noise, unlike the paper" in flat
