@@ -11,8 +11,8 @@ median of ``--repeats`` timed passes of each statistic; the ratio column is agai
 timed in the same process; "cpu med" is the median CPU time per call (less sensitive to other
 processes on a shared machine). drl and cadrl are included when they can be built.
 
-    python bench/local_planners.py [--episodes 2] [--episode-s 40] [--repeats 3]
-                                   [--variant 'mpc:tol=1e-4,mu_init=0.1' ...]
+    python bench/local_planners.py [--episodes 2] [--episode-s 40] [--repeats 3] [--obstacles 10]
+                                   [--planners dwa,cadrl] [--variant 'mpc:tol=1e-4,mu_init=0.1' ...]
 
 ``--variant PLANNER:KEY=VALUE,...`` adds a row for the planner with those parameter overrides
 (e.g. the previous settings), timed in the same process as the shipped ones.
@@ -97,6 +97,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--variant", action="append", default=[], metavar="PLANNER:KEY=VALUE,...",
                     help="extra row: a planner with parameter overrides (repeatable)")
+    ap.add_argument("--planners", default="dwa,mpc,teb,drl,cadrl",
+                    help="comma-separated planners to time (dwa, the ratio's baseline, always runs)")
     args = ap.parse_args()
 
     robot = RobotParams.load()
@@ -107,7 +109,8 @@ def main() -> None:
 
     variants = [parse_variant(v) for v in args.variant]
     rows = []  # each variant right after its planner, so both see about the same load
-    for name in ["dwa", "mpc", "teb", "drl", "cadrl"]:
+    wanted = ["dwa"] + [p for p in args.planners.split(",") if p and p != "dwa"]
+    for name in wanted:
         if name in available():
             rows += [(name, name, {})] + [v for v in variants if v[1] == name]
     rows += [v for v in variants if v[1] not in available()]  # make_planner names the unknown one
