@@ -34,7 +34,7 @@ ppo:
     vf_coef: 0.5
     norm_adv: true
     target_kl: 0.0
-    total_steps: 15000000        # about 30-40 min here beside an evaluation run
+    total_steps: 10000000        # about 45 min here (the shipped run: 15 M cut to 10 M at 6.4 M, models/HISTORY.md)
 env:
   ros__parameters:
     observation: agents
