@@ -156,3 +156,20 @@ def test_headless_record_needs_an_out_dir():
     r = subprocess.run([sys.executable, "-m", "arena_eval.run", "--map", "empty", "--planner", "dwa", "--record"],
                        cwd=ROOT, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "give --out" in r.stderr
+
+
+def test_record_episodes_writes_one_bag_per_listed_episode(tmp_path):
+    scenario = tmp_path / "scenario.yaml"
+    scenario.write_text(SCENARIO)
+    r = subprocess.run([sys.executable, "-m", "arena_eval.run", "--map", "empty", "--scenario", str(scenario),
+                        "--planner", "dwa", "--episodes", "2", "--seed", str(SEED), "--out", str(tmp_path / "out"),
+                        "--record-episodes", "1", "--record-topics", "/odom,/arena/events"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=180)
+    assert r.returncode == 0, r.stderr[-2000:]
+    bags = sorted(p.name for p in (tmp_path / "out" / "bags").iterdir())
+    assert bags == [f"{CELL}_ep1"]
+    got = by_stamp(tmp_path / "out" / "bags" / bags[0])
+    assert set(got) == {"/odom", "/arena/events"}
+    events = [json.loads(m.data) for ms in got["/arena/events"].values() for m in ms]
+    assert {e["episode"] for e in events if "episode" in e} == {1}
+    assert (tmp_path / "out" / "bags" / bags[0] / "metadata.yaml").is_file()
