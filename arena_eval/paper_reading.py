@@ -144,7 +144,7 @@ def _one_speed_reading(rows: list[dict], paper: dict) -> str:
     trend = ("lower at the fastest obstacles, as in the paper" if real and fast[0] / fast[1] < slow[0] / slow[1]
              else "higher at the fastest obstacles, unlike the paper" if real else
              "no change from the slowest to the fastest obstacles beyond the noise, unlike the paper")
-    return (f"**CADRL per obstacle speed** (trained at 0.2 m/s; means over its cells, ours against the paper's): "
+    return ("**CADRL per obstacle speed** (trained at 0.2 m/s; means over its cells, ours against the paper's): "
             + "; ".join(parts) + f". {speeds[-1]:g} minus {speeds[0]:g} m/s: {text}, {trend}.")
 
 
