@@ -22,7 +22,6 @@ and at the same sim stamps, as a rosbag2 (MCAP) under DIR/bags/ (``arena_eval.re
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from arena_eval import cli
 from arena_eval.cell import WAYPOINT_MODES, CellRunner, CellSpec

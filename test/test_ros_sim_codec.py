@@ -105,7 +105,7 @@ def test_command_pose_plan_round_trips():
 def test_fast_path_encoder_matches_the_checked_message_constructors():
     """encode_path fills message slots directly; the result equals (field by field and on the
     wire) the Path built with rosidl's checked constructors."""
-    from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion
+    from geometry_msgs.msg import Point, Pose, PoseStamped
     from nav_msgs.msg import Path
     from rclpy.serialization import serialize_message
     from std_msgs.msg import Header
