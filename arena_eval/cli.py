@@ -7,7 +7,7 @@ import signal
 import sys
 from pathlib import Path
 
-from arena_sim.errors import one_line
+from arena_sim.errors import ConfigError, one_line
 from arena_sim.scenario import DEFAULT_CELL
 
 EXIT_USAGE = 2  # bad input (ArenaError, bad arguments): one line on stderr
@@ -46,6 +46,17 @@ def add_episode_options(p: argparse.ArgumentParser, *, required: bool, planner_h
                    help="record the contract's topics as a rosbag2 (MCAP) under OUT/bags/ (open it in Foxglove, "
                         "ros2 bag play, or python -m arena_eval.replay)")
     p.add_argument("--record-topics", metavar="T1,T2", help="with --record: only these topics (e.g. /odom,/scan,/arena/events)")
+
+
+def record_topics(args, recording: bool) -> tuple[str, ...]:
+    """The topics a ``--record`` run writes: ``--record-topics`` (checked against the contract)
+    or all of them. ConfigError for ``--record-topics`` without a recording to narrow."""
+    from arena_sim.bag import RECORD_TOPICS, parse_topics
+    if args.record_topics is None:
+        return RECORD_TOPICS
+    if not recording:
+        raise ConfigError("--record-topics narrows a recording: give --record too")
+    return parse_topics(args.record_topics)
 
 
 def fail(message: str) -> int:

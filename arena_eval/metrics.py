@@ -78,8 +78,9 @@ class EpisodeCollector:
 
     Replans are counted per episode index between its ``episode_start`` and
     ``episode_end``, also those that arrive before the start but are stamped after it; a new
-    ``episode_start`` reopens an index (suites restart numbering per cell). Malformed events, a duplicate ``episode_end`` and late replans are logged
-    and skipped; ``errors`` counts the rejected ones.
+    ``episode_start`` reopens an index (suites restart numbering per cell). Malformed events, a
+    duplicate ``episode_end`` and late replans are logged and skipped; ``errors`` counts the
+    rejected ones.
     """
 
     def __init__(self, timeout_s: float = TIMEOUT_S, logger=None):

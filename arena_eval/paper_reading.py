@@ -38,6 +38,18 @@ def _gap(a: tuple[int, int], b: tuple[int, int]) -> tuple[str, bool]:
     return f"{d:.1f} points ({lo:.1f} to {hi:.1f})", not (lo <= 0.0 <= hi)
 
 
+def _against_best(of: dict[str, list[dict]], others: list[str], keep) -> tuple | None:
+    """(ARENA's rate, the best other planner, its rate) over the summary rows ``keep`` selects;
+    None when ARENA or every other planner has no episode there."""
+    mine = _rate(s for s in of[REFERENCE] if keep(s))
+    rates = {p: _rate(s for s in of[p] if keep(s)) for p in others}
+    rated = {p: r for p, r in rates.items() if r[1]}
+    if not mine[1] or not rated:
+        return None
+    best = max(rated, key=lambda p: rated[p][0] / rated[p][1])
+    return mine, best, rated[best]
+
+
 def _against_target(k: int, n: int, target: float) -> str:
     lo, hi = wilson(k, n)
     verdict = "met" if lo >= target else "missed" if hi < target else "neither met nor missed"
@@ -78,17 +90,13 @@ def reading(summaries: Iterable[dict], paper: dict | None = None) -> list[str]:
     fastest = max(float(s["speed"]) for s in summaries)
     lines = []
     for n_obs in sorted({int(s["obstacles"]) for s in summaries}):
-        def cell(p):
-            return _rate(s for s in of[p] if float(s["speed"]) == fastest and int(s["obstacles"]) == n_obs)
-        mine = cell(REFERENCE)
-        if not mine[1]:
+        match = _against_best(of, others, lambda s: float(s["speed"]) == fastest and int(s["obstacles"]) == n_obs)
+        if match is None:
             continue
-        best = max(others, key=lambda p: (cell(p)[0] / cell(p)[1]) if cell(p)[1] else -1.0) if others else None
-        if best is None or not cell(best)[1]:
-            continue
-        text, real = _gap(mine, cell(best))
+        mine, best, theirs = match
+        text, real = _gap(mine, theirs)
         lines.append(f"  - {n_obs} obstacles ({mine[1]} episodes): ARENA {_pct(*mine)} %, the best other {best} "
-                     f"{_pct(*cell(best))} %, a gap of {text}" + ("" if real else ", inside the noise") + ".")
+                     f"{_pct(*theirs)} %, a gap of {text}" + ("" if real else ", inside the noise") + ".")
     if lines:
         out.append(f"**The {fastest:g} m/s cells** (both maps), ARENA against the best other planner of each:\n"
                    + "\n".join(lines))
@@ -112,13 +120,11 @@ def reading(summaries: Iterable[dict], paper: dict | None = None) -> list[str]:
 
     maps = []
     for map_ in ("office", "empty"):
-        def on_map(p):
-            return _rate(s for s in of[p] if s["map"] == map_)
-        rated = [p for p in others if on_map(p)[1]]
-        if not on_map(REFERENCE)[1] or not rated:
+        match = _against_best(of, others, lambda s: s["map"] == map_)
+        if match is None:
             continue
-        best = max(rated, key=lambda p: on_map(p)[0] / on_map(p)[1])
-        text, real = _gap(on_map(REFERENCE), on_map(best))
+        mine, best, theirs = match
+        text, real = _gap(mine, theirs)
         maps.append(f"{map_}: ARENA minus {best} (the best other there) {text}" + ("" if real else ", inside the noise"))
     if maps:
         out.append("**Per map:** " + "; ".join(maps) + ".")

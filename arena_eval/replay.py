@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import json
 import sys
-from bisect import bisect_right
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -256,7 +255,7 @@ def write_frame(track: Track, out: Path, robot_radius: float, t_s: float) -> int
     if not len(track.stamps):
         raise ConfigError(f"{track.label}: the episode has no observation to draw")
     want = track.start_stamp + int(round(t_s * NS))
-    k = max(0, bisect_right(list(track.stamps), want) - 1)
+    k = max(0, int(np.searchsorted(track.stamps, want, side="right")) - 1)
     painter = Painter(track, robot_radius)
     painter.draw(int(track.stamps[k]))
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -16,8 +16,9 @@ evaluates a model of your own); ``--global-planner-param`` and ``--waypoint-para
 params/global_planner.yaml and params/waypoint.yaml (``--global-planner-param obstacle_layer=false``,
 ``--waypoint-param d_ahead=2.0``), so a what-if needs no edited parameter file; write such runs to
 their own ``--out``. ``--record`` writes the topics the ROS graph would publish, through the codec
-and at the same sim stamps, as a rosbag2 (MCAP) under DIR/bags/ (``arena_eval.recording``). Exit codes: 0 done, 2 bad input
-(one line on stderr), 130 interrupted (finished episodes stay written).
+and at the same sim stamps, as a rosbag2 (MCAP) under DIR/bags/ (``arena_eval.recording``).
+Exit codes: 0 done, 2 bad input (one line on stderr), 130 interrupted (finished episodes stay
+written).
 """
 from __future__ import annotations
 
@@ -58,10 +59,13 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.resume and args.out is None:
         return cli.fail("--resume needs --out DIR (the run to continue)")
-    if (args.record or args.record_episodes) and args.out is None:
+    recording_asked = bool(args.record or args.record_episodes)
+    if recording_asked and args.out is None:
         return cli.fail("--record writes its bags under --out DIR/bags/: give --out")
-    if args.record_topics is not None and not (args.record or args.record_episodes):
-        return cli.fail("--record-topics narrows a recording: give --record too")
+    try:
+        topics = cli.record_topics(args, recording_asked)
+    except ArenaError as e:
+        return cli.fail(str(e))
     args.obstacles, args.speed = default_cell(args.scenario, args.obstacles, args.speed)
     writer = recording = None
     try:
@@ -80,11 +84,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.out is not None:
             writer = ResultsWriter(args.out, [key], resume=args.resume)
         todo = [k for k in range(args.episodes) if writer is None or not writer.done(key, k)]
-        if args.record or args.record_episodes:
+        if recording_asked:
             from arena_eval.recording import HeadlessRecording, parse_episodes
-            from arena_sim.bag import RECORD_TOPICS, parse_topics
             picked = parse_episodes(args.record_episodes, args.episodes) if args.record_episodes else None
-            topics = parse_topics(args.record_topics) if args.record_topics else RECORD_TOPICS
             recording = HeadlessRecording(args.out, key.slug, runner.sim.world, topics, picked)
         rows = []
         with cli.progress(args.episodes, args.episodes - len(todo), key.slug) as bar:

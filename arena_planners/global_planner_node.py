@@ -36,9 +36,8 @@ from std_srvs.srv import Trigger
 from arena_planners.astar import PARAMS_FILE, PARAMS_NODE, AStarParams, AStarPlanner
 from arena_sim import codec
 from arena_sim.errors import PlanningError
-from arena_sim.node_toolkit import (NOT_READY, core_parameters, core_source, errors_named, node_parameter,
-                                    node_params_file, params_source, run_node, step_subscription,
-                                    unmatched_publishers)
+from arena_sim.node_toolkit import (answer_not_ready, core_parameters, core_source, errors_named, node_parameter,
+                                    node_params_file, params_source, run_node, step_subscription)
 from arena_sim.params import load_params
 from arena_sim.types import ROBOT_PARAMS_FILE, Observation, RobotParams
 
@@ -135,9 +134,7 @@ class GlobalPlannerNode(Node):
                     f.set_result(msg if s == stamp else None)
 
     def _on_reset(self, request, response):
-        unmatched = unmatched_publishers(self, (self._plan_pub,))
-        if unmatched:  # a recorder listed on /plan would miss the episode's first plan
-            response.success, response.message = False, f"{NOT_READY}: {'; '.join(unmatched)}"
+        if answer_not_ready(self, (self._plan_pub,), response):  # a recorder listed on /plan would miss the episode's first plan
             return response
         self._scans.clear()
         self._newest_scan = -1

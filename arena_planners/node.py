@@ -34,9 +34,9 @@ from std_srvs.srv import Trigger
 
 from arena_planners.base import LocalPlanner, make_planner, params_file
 from arena_sim import codec
-from arena_sim.node_toolkit import (NOT_READY, LockstepAnswers, core_parameters, core_source, errors_named,
+from arena_sim.node_toolkit import (LockstepAnswers, answer_not_ready, core_parameters, core_source, errors_named,
                                     node_parameter, node_params_file, params_source, run_node, step_publisher,
-                                    step_subscription, unmatched_publishers)
+                                    step_subscription)
 from arena_sim.types import ROBOT_PARAMS_FILE, RobotParams
 
 NODE_NAME = "local_planner"
@@ -138,9 +138,7 @@ class LocalPlannerNode(Node):
             self._try_answer(s)
 
     def _on_reset(self, request, response):
-        unmatched = unmatched_publishers(self, (self._cmd_pub,))
-        if unmatched:  # a recorder listed on /cmd_vel would miss the episode's first commands
-            response.success, response.message = False, f"{NOT_READY}: {'; '.join(unmatched)}"
+        if answer_not_ready(self, (self._cmd_pub,), response):  # a recorder listed on /cmd_vel would miss the episode's first commands
             return response
         self.planner.reset()
         self._goal = None

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Iterable, Iterator
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
 
 from arena_sim import codec
 from arena_sim.errors import ArenaError
@@ -112,7 +113,6 @@ class BagWriter:
 
     def write_message(self, topic: str, msg) -> None:
         """A message object of the contract (the headless runner's path: serialized as rclpy would)."""
-        from rclpy.serialization import serialize_message
         if topic in self._conns and not self.closed:
             self.write(topic, serialize_message(msg))
 
@@ -162,5 +162,4 @@ def read_messages(path: Path, topics: Iterable[str] | None = None) -> Iterator[t
 
 def decode(topic: str, raw: bytes):
     """The rclpy message of a contract topic from its CDR bytes."""
-    from rclpy.serialization import deserialize_message
     return deserialize_message(raw, codec.TOPICS[topic].msg_type)

@@ -46,7 +46,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from arena_eval.cli import Parser, add_episode_options, fail
+from arena_eval.cli import Parser, add_episode_options, fail, record_topics
 from arena_sim.errors import ArenaError, ConfigError, one_line
 from arena_sim.node_start import LAUNCHER_PID_ENV
 from arena_sim.params import PARAMS_DIR, parse_param_overrides
@@ -139,11 +139,7 @@ def check_options(args) -> None:
         raise ConfigError(f"--domain-id = {args.domain_id} must be in [0, 232]")
     if args.resume and args.out is None:
         raise ConfigError("--resume needs --out DIR (the run to continue)")
-    if args.record_topics is not None and not args.record:
-        raise ConfigError("--record-topics narrows a recording: give --record too")
-    if args.record_topics is not None:
-        from arena_sim.bag import parse_topics
-        parse_topics(args.record_topics)
+    record_topics(args, args.record)
     if args.planner != "none":
         from arena_planners.base import available, planner_class
         if args.planner not in available():
@@ -199,11 +195,11 @@ def plan_nodes(args, n_obstacles: int, speed: float) -> list[NodeSpec]:
                                     seed=int(args.seed))))
     if args.record:
         from arena_eval.results import CellKey
-        from arena_sim.bag import BAG_DIR, RECORD_TOPICS, free_bag_path, parse_topics
+        from arena_sim.bag import BAG_DIR, free_bag_path
         slug = CellKey(args.planner, str(args.map), int(n_obstacles), float(speed), int(args.seed)).slug
-        topics = parse_topics(args.record_topics) if args.record_topics else RECORD_TOPICS
         candidates.append(NodeSpec("recorder", "arena_sim.recorder_node", [PARAMS_DIR / "recorder.yaml"],
-                                   {"bag": str(free_bag_path(args.out / BAG_DIR, slug)), "topics": list(topics)}))
+                                   {"bag": str(free_bag_path(args.out / BAG_DIR, slug)),
+                                    "topics": list(record_topics(args, True))}))
     others = [c for c in candidates if _module_exists(c.module)]
     sim = {"map": str(args.map), "scenario": str(args.scenario or ""), "episodes": args.episodes,
            "seed": args.seed, "cell_index": args.cell_index,

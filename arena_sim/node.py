@@ -235,6 +235,7 @@ class SimulatorNode(Node):
         self._phase = RESETTING
         self._phase_since = self._reset_sent = time.monotonic()
         self._reset_pending = set(self._reset_clients)
+        self._not_ready.clear()  # an earlier episode's answers say nothing about this one's
         for name in sorted(self._reset_pending):
             self._call_reset(name)
         if not self._reset_pending:

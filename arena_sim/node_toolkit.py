@@ -7,7 +7,8 @@ of the simulator or above it).
   ``errors_named`` (error messages that name where a value came from), ``FileParameters``
   (the same readers run on parameter files, before a node exists);
 - per-step topics without rclpy's default QoS event handlers (``step_subscription``,
-  ``step_publisher``); ``unmatched_publishers``, the readiness a node reports through its reset;
+  ``step_publisher``); ``unmatched_publishers`` / ``answer_not_ready``, the readiness a node
+  reports through its reset;
 - ``LockstepAnswers``: the bookkeeping of a node that answers each lockstep stamp once;
 - ``run_node``: EventsExecutor polling, SIGINT/SIGTERM, exit codes and a clean shutdown.
 """
@@ -189,6 +190,16 @@ def unmatched_publishers(node: Node, publishers: Iterable) -> list[str]:
         if have < need:
             missing.append(f"{pub.topic_name}: {have} of {need} subscriptions matched")
     return missing
+
+
+def answer_not_ready(node: Node, publishers: Iterable, response) -> bool:
+    """Fill a reset service's ``response`` with "not ready: ..." while ``publishers`` miss a
+    subscription (``unmatched_publishers``); returns whether it did, i.e. whether the reset
+    must wait for the simulator's next call."""
+    unmatched = unmatched_publishers(node, publishers)
+    if unmatched:
+        response.success, response.message = False, f"{NOT_READY}: {'; '.join(unmatched)}"
+    return bool(unmatched)
 
 
 # --- lockstep answers -------------------------------------------------------------------

@@ -24,8 +24,9 @@ the simulator's ``episode_start`` events in, to learn the episode index a replan
 robustness: a duplicate /odom(t_k) gets the cached answer again; a duplicate that arrives
 while t_k's plan is in flight is ignored. ``~/reset`` (std_srvs/Trigger) forgets goal, plan
 and buffers (it answers "not ready: ..." while a subscription the graph lists on its topics is
-not matched yet, and the simulator calls again); observations before the next /goal_pose wait for it, and only the newest waits
-(an unanswered older stamp is moot once a newer one is there, in lockstep and in real time).
+not matched yet, and the simulator calls again); observations before the next /goal_pose wait
+for it, and only the newest waits (an unanswered older stamp is moot once a newer one is there,
+in lockstep and in real time).
 
 Parameters: the ``WaypointParams`` keys (defaults from params/waypoint.yaml or the
 ``--params-file`` with a ``waypoint_generator`` section); node-only ``plan_retry_s`` (wall
@@ -46,9 +47,9 @@ from std_srvs.srv import Trigger
 from arena_sim import codec
 from arena_sim.errors import PlanningError
 from arena_sim.events import replan_event
-from arena_sim.node_toolkit import (NOT_READY, LockstepAnswers, core_parameters, core_source, errors_named,
+from arena_sim.node_toolkit import (LockstepAnswers, answer_not_ready, core_parameters, core_source, errors_named,
                                     node_parameter, node_params_file, params_source, run_node, step_publisher,
-                                    step_subscription, unmatched_publishers)
+                                    step_subscription)
 from arena_sim.params import load_params
 from arena_waypoint.waypoint import PARAMS_FILE, PARAMS_NODE, WaypointGenerator, WaypointParams
 
@@ -182,9 +183,7 @@ class WaypointNode(Node):
                 self._terminal_stamps) < MAX_EPISODE_STARTS else {int(ev["stamp"])}
 
     def _on_reset(self, request, response):
-        unmatched = unmatched_publishers(self, (self._event_pub, self._sub_pub, self._plan_pub))
-        if unmatched:  # a replan published now could reach the evaluator after its episode's end
-            response.success, response.message = False, f"{NOT_READY}: {'; '.join(unmatched)}"
+        if answer_not_ready(self, (self._event_pub, self._sub_pub, self._plan_pub), response):  # a replan published now could reach the evaluator after its episode's end
             return response
         self._epoch += 1
         self._inflight = None

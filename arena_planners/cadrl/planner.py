@@ -42,7 +42,7 @@ class CadrlPlanner(LocalPlanner):
     def __init__(self, robot: RobotParams, params: CadrlParams | None = None):
         super().__init__(robot, params)
         torch.set_num_threads(self.params.num_threads)
-        self.model_path = resolve_model_path(self.params.model_path) if self.params.model_path else DEFAULT_MODEL
+        self.model_path = resolve_model_path(self.params.model_path, DEFAULT_MODEL)
         self.net, self.meta = load_model(self.model_path, expect=CADRL_FORMAT)
         self._h = self.net.initial_state(1)
         self._starts = torch.zeros(1, dtype=torch.bool)

@@ -33,9 +33,11 @@ class DRLParams:
     num_threads: int = param(1, 1, 256, help="torch.set_num_threads for inference")
 
 
-def resolve_model_path(model_path: str) -> Path:
+def resolve_model_path(model_path: str, default: Path = DEFAULT_MODEL) -> Path:
+    """``model_path`` as given, or under the repository when it is relative and found only there;
+    ``default`` (the planner's shipped model) when empty."""
     if not model_path:
-        return DEFAULT_MODEL
+        return default
     p = Path(model_path).expanduser()
     if not p.is_absolute() and not p.exists() and (REPO_ROOT / p).exists():
         p = REPO_ROOT / p

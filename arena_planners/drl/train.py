@@ -223,12 +223,16 @@ def network_config(cfg: TrainConfig, robot: RobotParams):
                          log_std_init=t.network_log_std_init)
 
 
-def build_network(cfg: TrainConfig, robot: RobotParams):
-    config = network_config(cfg, robot)
+def network_class(cfg: TrainConfig) -> type:
+    """ARENA's ``ActorCritic`` or CADRL's ``CadrlNetwork`` (its ``FORMAT`` names its model files)."""
     if cfg.train.network == "cadrl":
         from arena_planners.cadrl.network import CadrlNetwork
-        return CadrlNetwork(config)
-    return ActorCritic(config)
+        return CadrlNetwork
+    return ActorCritic
+
+
+def build_network(cfg: TrainConfig, robot: RobotParams):
+    return network_class(cfg)(network_config(cfg, robot))
 
 
 def load_init_model(cfg: TrainConfig, robot: RobotParams) -> tuple[ActorCritic, dict]:
@@ -237,7 +241,7 @@ def load_init_model(cfg: TrainConfig, robot: RobotParams) -> tuple[ActorCritic, 
     value ``network_log_std_init`` may differ."""
     path = cfg.train.init_from
     want = network_config(cfg, robot)
-    src, meta = load_model(Path(path).expanduser(), expect=build_network(cfg, robot).FORMAT)
+    src, meta = load_model(Path(path).expanduser(), expect=network_class(cfg).FORMAT)
     if replace(src.config, log_std_init=want.log_std_init) != want:
         raise ConfigError(f"train.init_from {path}: its network {src.config} differs from this run's {want}")
     return src, meta
