@@ -49,6 +49,8 @@ env:
     obstacle_radius: [0.2, 0.3]
     lane_fraction: 0.5
     lane_length: [3.0, 8.0]
+    sparse_fraction: 0.3        # 3 in 10 episodes have 0 to the stage's count: without, the late policy forgot how to
+                                # follow a subgoal with no agent in sight (models/HISTORY.md)
     sim_threads: 0
 reward:
   ros__parameters:

@@ -75,3 +75,21 @@ def test_without_lanes_every_obstacle_wanders():
 def test_bad_lane_parameters_are_named(mapping, needle):
     with pytest.raises(ConfigError, match=needle):
         from_mapping(EnvParams, mapping, "drl_train.yaml [env]")
+
+
+def _counts(sparse_fraction, n=60):
+    drawer = ArenaWorlds(1, stage=STAGE, env=EnvParams(lane_fraction=0.5, sparse_fraction=sparse_fraction)).drawer
+    return [sum(g.count for g in drawer.draw(np.random.SeedSequence([5, e]), STAGE).groups) for e in range(n)]
+
+
+def test_sparse_episodes_draw_their_obstacle_count_from_zero_to_the_stages():
+    assert _counts(0.0) == [STAGE.obstacles] * 60
+    every = _counts(1.0)
+    assert set(every) <= set(range(STAGE.obstacles + 1)) and 0 in every and len(set(every)) >= 4
+    some = _counts(0.3)
+    assert 0.1 * 60 <= sum(c < STAGE.obstacles for c in some) <= 0.5 * 60
+
+
+def test_a_bad_sparse_fraction_is_named():
+    with pytest.raises(ConfigError, match="sparse_fraction"):
+        from_mapping(EnvParams, {"sparse_fraction": 1.2}, "cadrl_train.yaml [env]")

@@ -76,6 +76,9 @@ class EnvParams:
                                  "a straight lane along or across the start-goal line (traffic the robot must "
                                  "meet head-on or cross); the rest wander randomly")
     lane_length: tuple[float, float] = param((3.0, 8.0), 0.5, 100.0, help="lane length range [m]")
+    sparse_fraction: float = param(0.0, 0.0, 1.0, help="share of the episodes whose obstacle count is drawn "
+                                   "uniformly from 0 to the stage's, so that few or no agents stay in the "
+                                   "training data at the late stages")
     sim_threads: int = param(0, 0, 256, help="simulator threads (0: the simulator's choice; results do not depend on it)")
     observation: str = param("scan", choices=("scan", "agents"),
                              help="scan: ARENA's input (downsampled lidar + subgoal); agents: CADRL's (the "

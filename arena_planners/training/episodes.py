@@ -68,13 +68,16 @@ class EpisodeDrawer:
                              f"{self.env.goal_distance_min}-{self.env.goal_distance_max} m apart "
                              "(check env/worlds parameters)")
         groups = ()
-        if stage.obstacles > 0:
-            n_lanes = int(round(stage.obstacles * self.env.lane_fraction))
+        count = stage.obstacles
+        if count > 0 and self.env.sparse_fraction > 0 and rng.random() < self.env.sparse_fraction:
+            count = int(rng.integers(0, count + 1))  # no draw at 0: old runs stay reproducible
+        if count > 0:
+            n_lanes = int(round(count * self.env.lane_fraction))
             if corridor is None:
                 lanes = self.lanes(world, start, goal, n_lanes, stage.speed, rng)
             else:
                 lanes = self.corridor_lanes(corridor, n_lanes, stage.speed, rng)
-            wander = stage.obstacles - sum(g.count for g in lanes)
+            wander = count - sum(g.count for g in lanes)
             groups = tuple(lanes) + ((ObstacleGroup(count=wander, radius=tuple(self.env.obstacle_radius),
                                                     speed=stage.speed),) if wander else ())
         return EpisodeDraw(world, corridor, start, goal, groups, fresh)
