@@ -24,9 +24,11 @@ robot frame (x forward), vectorised over samples; the planner sees only the scan
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from arena_planners.base import LocalPlanner, register
 from arena_planners.geometry import project_on_polyline, resample_polyline, scan_points_robot, to_robot_frame
@@ -74,6 +76,7 @@ def arc_ends(v: np.ndarray, w: np.ndarray, t: float) -> tuple[np.ndarray, np.nda
     return x, y, th
 
 
+@njit(cache=True, error_model="numpy")
 def arc_geometry(v: np.ndarray, w: np.ndarray, t: float, pts: np.ndarray, contact_radius: float):
     """Exact geometry of the robot centre's path under constant (v, w) (S,) for ``t`` seconds
     from the origin heading +x, against points ``pts`` (M, 2) (robot frame, metres).
@@ -86,48 +89,66 @@ def arc_geometry(v: np.ndarray, w: np.ndarray, t: float, pts: np.ndarray, contac
     A point whose angle about the arc's centre lies inside the swept angle is |dist to centre
     - |R|| from the arc, and any point is at most as far as the arc's ends. The path enters a
     point's contact disc at the swept angle (its angle) - (the half-angle from the law of
-    cosines). Written with sqrt/arctan2 and masks rather than hypot/mod/where (slow here).
+    cosines). Compiled loops over (arc, point) with the expressions of the vectorised numpy
+    formulation it replaced (bench/dwa_kernels.py keeps that one as its baseline); numpy's
+    error model, so a degenerate arc gives inf or nan (never a hit), not an exception.
     """
     m = contact_radius
-    if len(pts) == 0:
-        return np.full(v.shape, np.inf), np.full(v.shape, np.inf), np.full(v.shape, np.inf)
-    x1, y1, _ = arc_ends(v, w, t)
-    px, py = pts[None, :, 0], pts[None, :, 1]
-    d_start = np.sqrt(px * px + py * py).min()
-    ex, ey = px - x1[:, None], py - y1[:, None]
-    d_end = np.sqrt(ex * ex + ey * ey).min(axis=1)
-    clear = np.minimum(d_end, d_start)
-    contact = np.full(v.shape, np.inf)
-    curved = np.abs(w) >= 1e-9
-    s = ~curved
-    if s.any():  # straight: the segment 0 -> L along +x (mirrored when driving backwards)
-        sgn = np.where(v[s, None] < 0, -1.0, 1.0)
-        qx, length = px * sgn, np.abs(v[s, None]) * t
-        dx = qx - np.clip(qx, 0.0, length)
-        clear[s] = np.sqrt(dx * dx + py * py).min(axis=1)
-        with np.errstate(invalid="ignore"):
-            s_in = qx - np.sqrt(m * m - py * py)  # nan where the line misses the disc
-        hit = (s_in >= 0) & (s_in <= length)
-        contact[s] = np.where(hit, s_in, np.inf).min(axis=1)
-    if curved.any():
-        wc = w[curved, None]
-        r = v[curved, None] / wc  # signed turning radius; centre (0, r); angle about it grows at rate w
-        rho = np.abs(r)
-        a0 = np.where(r >= 0, -0.5 * np.pi, 0.5 * np.pi)
-        dy = py - r
-        delta = (np.arctan2(dy, px) - a0) * np.sign(wc)  # swept angle at the point, in (-3pi/2, 3pi/2)
-        delta += (delta < 0) * (2 * np.pi)
-        sweep = np.abs(wc) * t
-        rc = np.sqrt(px * px + dy * dy)
-        ring = np.abs(rc - rho)  # distance to the full circle of the path
-        meets = (ring < m) & (rho > 1e-9)
-        clear[curved] = np.minimum(clear[curved], np.where(delta <= sweep, ring, np.inf).min(axis=1))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            gamma = np.arccos(np.clip((rho * rho + rc * rc - m * m) / (2 * rho * rc), -1.0, 1.0))
-        phi = delta - gamma
-        phi += (phi < 0) * (2 * np.pi)
-        hit = meets & (phi <= sweep)
-        contact[curved] = np.where(hit, rho * phi, np.inf).min(axis=1)
+    n_arcs, n_pts = v.shape[0], pts.shape[0]
+    clear, d_end, contact = np.full(n_arcs, np.inf), np.full(n_arcs, np.inf), np.full(n_arcs, np.inf)
+    if n_pts == 0:
+        return clear, d_end, contact
+    d_start = np.inf
+    for j in range(n_pts):
+        d_start = min(d_start, math.sqrt(pts[j, 0] * pts[j, 0] + pts[j, 1] * pts[j, 1]))
+    for i in range(n_arcs):
+        vi, wi = v[i], w[i]
+        straight = abs(wi) < 1e-9
+        if straight:
+            x1, y1 = vi * t, 0.0
+        else:
+            x1, y1 = vi * math.sin(wi * t) / wi, vi * (1.0 - math.cos(wi * t)) / wi
+        de = np.inf
+        for j in range(n_pts):
+            ex, ey = pts[j, 0] - x1, pts[j, 1] - y1
+            de = min(de, math.sqrt(ex * ex + ey * ey))
+        d_end[i] = de
+        near, first = min(de, d_start), np.inf
+        if straight:  # the segment 0 -> L along +x (mirrored when driving backwards)
+            sgn, length = (-1.0 if vi < 0 else 1.0), abs(vi) * t
+            near = np.inf
+            for j in range(n_pts):
+                qx, py = pts[j, 0] * sgn, pts[j, 1]
+                dx = qx - min(max(qx, 0.0), length)
+                near = min(near, math.sqrt(dx * dx + py * py))
+                s_in = qx - math.sqrt(m * m - py * py)  # nan where the line misses the disc
+                if 0.0 <= s_in <= length:
+                    first = min(first, s_in)
+        else:
+            r = vi / wi  # signed turning radius; centre (0, r); angle about it grows at rate w
+            rho = abs(r)
+            a0 = -0.5 * np.pi if r >= 0 else 0.5 * np.pi
+            sgn, sweep = (1.0 if wi > 0 else -1.0), abs(wi) * t
+            for j in range(n_pts):
+                px, dy = pts[j, 0], pts[j, 1] - r
+                rc = math.sqrt(px * px + dy * dy)
+                ring = abs(rc - rho)  # distance to the full circle of the path
+                meets = ring < m and rho > 1e-9
+                if ring >= near and not meets:
+                    continue  # can change neither result: skip the angles
+                delta = (math.atan2(dy, px) - a0) * sgn  # swept angle at the point, in (-3pi/2, 3pi/2)
+                if delta < 0:
+                    delta += 2 * np.pi
+                if delta <= sweep:
+                    near = min(near, ring)
+                if meets:
+                    cos_gamma = min(max((rho * rho + rc * rc - m * m) / (2 * rho * rc), -1.0), 1.0)
+                    phi = delta - math.acos(cos_gamma)
+                    if phi < 0:
+                        phi += 2 * np.pi
+                    if phi <= sweep:
+                        first = min(first, rho * phi)
+        clear[i], contact[i] = near, first
     return clear, d_end, contact
 
 
@@ -160,7 +181,7 @@ class DWAPlanner(LocalPlanner):
         p, robot = self.params, self.robot
         v_lo, v_hi, w_lo, w_hi = command_window(float(obs.velocity[0]), float(obs.velocity[1]), self._lim)
         vs, ws = _samples(v_lo, v_hi, p.v_samples), _samples(w_lo, w_hi, p.w_samples)
-        v, w = (a.ravel() for a in np.meshgrid(vs, ws, indexing="ij"))
+        v, w = np.repeat(vs, len(ws)), np.tile(ws, len(vs))  # the (v, w) grid, v-major
         x, y, th = arc_ends(v, w, p.sim_time)
 
         # Clearances are capped where they stop mattering (radius + margin + clearance_max);

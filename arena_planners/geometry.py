@@ -6,25 +6,47 @@ scan hits in the robot frame).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from arena_sim.types import Observation
 
 
+@njit(cache=True)
 def project_on_polyline(p: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Distance [m] of points p (S, 2) to the polyline ``line`` (N, 2), and the arc length [m]
-    along the polyline of each point's nearest foot."""
-    if len(line) == 1:
-        return np.linalg.norm(p - line[0], axis=1), np.zeros(len(p))
-    a, e = line[:-1], np.diff(line, axis=0)
-    ee = np.maximum((e * e).sum(1), 1e-12)
-    s = np.clip(((p[:, None, :] - a[None]) * e[None]).sum(2) / ee[None], 0.0, 1.0)
-    foot = a[None] + s[..., None] * e[None]
-    d2 = ((p[:, None, :] - foot) ** 2).sum(2)
-    seg = np.argmin(d2, axis=1)
-    rows = np.arange(len(p))
-    start = np.concatenate([[0.0], np.cumsum(np.sqrt(ee))])[:-1]
-    return np.sqrt(d2[rows, seg]), start[seg] + s[rows, seg] * np.sqrt(ee[seg])
+    along the polyline of each point's nearest foot (the first segment's, on a tie).
+
+    Compiled: DWA projects 2 x 144 points per call, and numpy's (S, N) temporaries cost more than
+    the arithmetic."""
+    n_pts, n_line = p.shape[0], line.shape[0]
+    dist, along = np.empty(n_pts), np.zeros(n_pts)
+    if n_line == 1:
+        for i in range(n_pts):
+            dx, dy = p[i, 0] - line[0, 0], p[i, 1] - line[0, 1]
+            dist[i] = math.sqrt(dx * dx + dy * dy)
+        return dist, along
+    ee, start = np.empty(n_line - 1), np.empty(n_line - 1)
+    total = 0.0
+    for k in range(n_line - 1):
+        ex, ey = line[k + 1, 0] - line[k, 0], line[k + 1, 1] - line[k, 1]
+        ee[k] = max(ex * ex + ey * ey, 1e-12)
+        start[k] = total
+        total += math.sqrt(ee[k])
+    for i in range(n_pts):
+        best, seg, frac = np.inf, 0, 0.0
+        for k in range(n_line - 1):
+            ax, ay = line[k, 0], line[k, 1]
+            ex, ey = line[k + 1, 0] - ax, line[k + 1, 1] - ay
+            s = min(max(((p[i, 0] - ax) * ex + (p[i, 1] - ay) * ey) / ee[k], 0.0), 1.0)
+            fx, fy = p[i, 0] - (ax + s * ex), p[i, 1] - (ay + s * ey)
+            d2 = fx * fx + fy * fy
+            if d2 < best:
+                best, seg, frac = d2, k, s
+        dist[i], along[i] = math.sqrt(best), start[seg] + frac * math.sqrt(ee[seg])
+    return dist, along
 
 
 def resample_polyline(line: np.ndarray, spacing: float) -> np.ndarray:

@@ -148,6 +148,7 @@ class WaypointGenerator:
         self._anchor_stamp = 0
         self._last_xy: np.ndarray | None = None
         self._retry_after: int | None = None  # after a failed plan: no new request before this stamp
+        self._memo: tuple | None = None  # _locate's last (path, x, y, answer)
 
     def reset(self, goal_xy) -> None:
         """Start an episode towards ``goal_xy`` (m, map frame); forgets the plan."""
@@ -204,8 +205,8 @@ class WaypointGenerator:
             return "initial"
         if self.params.mode == "subsample":
             return None  # the baseline never replans
-        dist, _, s0 = self._path.closest(p)
-        if self._horizon_subgoal(p, s0) is None:
+        dist, _, _, hit = self._locate(p)
+        if hit is None:
             return "no_intersection"
         if dist > self.params.off_course_distance:
             return "off_course"
@@ -225,20 +226,21 @@ class WaypointGenerator:
         if self._path is None:
             return self.goal.copy(), np.vstack([p, self.goal])
         path = self._path
-        _, q, s0 = path.closest(p)
         if self.params.mode == "subsample":
+            _, q, s0 = path.closest(p)
             while (self._sample_idx < len(self._samples) - 1
                    and np.linalg.norm(path.at(self._samples[self._sample_idx]) - p) <= self.params.reach_distance):
                 self._sample_idx += 1
             s1 = float(self._samples[self._sample_idx])
             sub = path.at(s1)
             return sub, path.between(s0, q, s1, sub)
-        hit = self._horizon_subgoal(p, s0)
+        _, q, s0, hit = self._locate(p)
         if hit is None:
             s1 = min(s0 + self.params.d_ahead, path.length)
             sub = path.at(s1)
             return sub, path.between(s0, q, s1, sub)
         sub, s1, is_goal = hit
+        sub = sub.copy()  # the memo keeps the original
         if is_goal:
             local = path.between(s0, q, path.length, path.pts[-1])
             if np.any(local[-1] != self.goal):
@@ -258,6 +260,18 @@ class WaypointGenerator:
             self._anchor, self._anchor_stamp = p.copy(), stamp
         self._last_xy = p
         return p
+
+    def _locate(self, p: np.ndarray):
+        """``(distance, closest point, its arc, horizon hit)`` of position ``p`` on the held path.
+
+        needs_plan and update ask the same of one observation: the answer is kept for the last
+        (path, position), so each step computes it once.
+        """
+        key = (self._path, float(p[0]), float(p[1]))
+        if self._memo is None or self._memo[0] is not key[0] or self._memo[1:3] != key[1:]:
+            dist, q, s0 = self._path.closest(p)
+            self._memo = (*key, (dist, q, s0, self._horizon_subgoal(p, s0)))
+        return self._memo[3]
 
     def _horizon_subgoal(self, p: np.ndarray, s0: float):
         """Algorithm 1 for robot position ``p`` (closest arc ``s0``): ``(subgoal, arc, is_goal)`` or None.

@@ -188,3 +188,17 @@ def test_failed_plan_backs_off_for_t_lim():
     assert wg.needs_plan((0.05, 0, 0), 5 * S) is None
     assert np.array_equal(wg.path, [[0, 0], [9, 0]])
     assert wg.needs_plan((0.05, 0, 0), 6 * S) == "stuck"
+
+
+def test_a_new_plan_at_the_same_pose_gives_its_own_subgoal_and_answers_are_not_shared():
+    # needs_plan and update share one computation per (plan, position); it must not outlive either.
+    wg = make([[0, 0], [10, 0]])
+    assert wg.needs_plan((0, 0, 0), 0) is None
+    sub, _ = wg.update((0, 0, 0), 0)
+    sub[:] = 99.0  # a caller's change to the answer must not reach the next one
+    assert np.allclose(wg.update((0, 0, 0), S)[0], [1.55, 0])
+    wg.set_plan([[0, 0], [0, 10]], S)
+    assert wg.needs_plan((0, 0, 0), S) is None
+    assert np.allclose(wg.update((0, 0, 0), S)[0], [0, 1.55])
+    wg.reset([-10.0, 0.0])  # a new goal at the same pose: the old plan is gone
+    assert wg.needs_plan((0, 0, 0), 2 * S) == "initial"
