@@ -98,3 +98,22 @@ def test_bad_plan_following_parameters_are_config_errors():
     with pytest.raises(ConfigError):
         make_planner("cadrl", robot, overrides={"hide_occluded": "sometimes"})
 
+
+
+def test_the_shipped_model_follows_a_straight_plan_with_no_agent_in_sight():
+    # The subgoal 1.5 m ahead on the line y = 0, as the spatial horizon gives it; the robot starts
+    # 0.3 m beside it. A model trained only among agents circled away here (models/HISTORY.md).
+    robot = RobotParams.load()
+    planner = make_planner("cadrl", robot)
+    x, y, th, vel, seconds = 0.0, 0.3, 0.0, np.zeros(2), 40.0
+    late = []
+    for k in range(int(seconds / robot.control_dt)):
+        obs = _observation([x, y, th], _scan({}), np.zeros((0, 5)), [[x + 1.5, 0.0]]).replace(velocity=vel)
+        v, w = planner.compute(obs)
+        vel = np.array([v, w])
+        th += w * robot.control_dt
+        x, y = x + v * math.cos(th) * robot.control_dt, y + v * math.sin(th) * robot.control_dt
+        if k * robot.control_dt >= seconds / 2:
+            late.append(abs(y))
+    assert x >= 0.5 * seconds * robot.v_max
+    assert max(late) <= 0.5

@@ -46,6 +46,7 @@ env:
     lane_length:
     - 3.0
     - 8.0
+    sparse_fraction: 0.3
     sim_threads: 0
     observation: agents
     max_agents: 20
