@@ -30,19 +30,7 @@ from arena_sim.types import RobotParams  # noqa: E402
 
 
 def numpy_arc_geometry(v: np.ndarray, w: np.ndarray, t: float, pts: np.ndarray, contact_radius: float):
-    """Exact geometry of the robot centre's path under constant (v, w) (S,) for ``t`` seconds
-    from the origin heading +x, against points ``pts`` (M, 2) (robot frame, metres).
-
-    Returns three (S,) arrays: the smallest distance from any point to the path, the smallest
-    distance from any point to the path's end, and the path length travelled before the centre
-    first comes within ``contact_radius`` of a point (inf if it does not within ``t``; points
-    already that close at the start are the caller's to handle).
-
-    A point whose angle about the arc's centre lies inside the swept angle is |dist to centre
-    - |R|| from the arc, and any point is at most as far as the arc's ends. The path enters a
-    point's contact disc at the swept angle (its angle) - (the half-angle from the law of
-    cosines). Written with sqrt/arctan2 and masks rather than hypot/mod/where (slow here).
-    """
+    """arena_planners.dwa.arc_geometry as it was before it was compiled (commit ee7d179): vectorised numpy."""
     m = contact_radius
     if len(pts) == 0:
         return np.full(v.shape, np.inf), np.full(v.shape, np.inf), np.full(v.shape, np.inf)
@@ -87,8 +75,7 @@ def numpy_arc_geometry(v: np.ndarray, w: np.ndarray, t: float, pts: np.ndarray, 
 
 
 def numpy_project_on_polyline(p: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distance [m] of points p (S, 2) to the polyline ``line`` (N, 2), and the arc length [m]
-    along the polyline of each point's nearest foot."""
+    """arena_planners.geometry.project_on_polyline before it was compiled (commit ee7d179)."""
     if len(line) == 1:
         return np.linalg.norm(p - line[0], axis=1), np.zeros(len(p))
     a, e = line[:-1], np.diff(line, axis=0)
