@@ -32,10 +32,12 @@ table is complete.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from arena_sim.errors import PlanningError
 from arena_sim.params import PARAMS_DIR, load_params, param
@@ -80,29 +82,13 @@ class _Path:
 
     def closest(self, p: np.ndarray) -> tuple[float, np.ndarray, float]:
         """(distance [m], closest point, its arc length); ties go to the earliest point."""
-        dd = np.einsum("ij,ij->i", self.d, self.d)
-        t = np.einsum("ij,ij->i", p - self.a, self.d) / np.where(dd > 0, dd, 1.0)
-        t = np.clip(np.where(dd > 0, t, 0.0), 0.0, 1.0)
-        q = self.a + t[:, None] * self.d
-        dist = np.linalg.norm(q - p, axis=1)
-        k = int(np.argmin(dist))
-        return float(dist[k]), q[k], float(self.s[k] + t[k] * self.seg_len[k])
+        dist, qx, qy, arc = _closest(self.a, self.d, self.s, self.seg_len, float(p[0]), float(p[1]))
+        return dist, np.array([qx, qy]), arc
 
     def circle_hits(self, p: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray]:
-        """Intersections of the path with the circle R(p, r): (points (K, 2), arc lengths (K,))."""
-        f = self.a - p
-        a = np.einsum("ij,ij->i", self.d, self.d)
-        b = 2.0 * np.einsum("ij,ij->i", f, self.d)
-        c = np.einsum("ij,ij->i", f, f) - r * r
-        disc = b * b - 4.0 * a * c
-        ok = (a > 0) & (disc >= 0)
-        root = np.sqrt(np.where(ok, disc, 0.0))
-        den = np.where(ok, 2.0 * a, 1.0)
-        t = np.stack([(-b - root) / den, (-b + root) / den], axis=1)  # (S, 2)
-        valid = ok[:, None] & (t >= 0.0) & (t <= 1.0)
-        seg, which = np.nonzero(valid)
-        tt = t[seg, which]
-        return self.a[seg] + tt[:, None] * self.d[seg], self.s[seg] + tt * self.seg_len[seg]
+        """Intersections of the path with the circle R(p, r): (points (K, 2), arc lengths (K,)),
+        in path order (per segment, the entry before the exit)."""
+        return _circle_hits(self.a, self.d, self.s, self.seg_len, float(p[0]), float(p[1]), float(r))
 
     def at(self, s: float) -> np.ndarray:
         """The point at arc length ``s`` (clipped to the path)."""
@@ -291,3 +277,45 @@ class WaypointGenerator:
         if np.linalg.norm(path.pts[-1] - p) <= r:
             return path.pts[-1].copy(), path.length, False
         return None
+
+
+# Compiled per-step queries of _Path: a loop over the segments instead of numpy's (N, 2)
+# temporaries (the path has hundreds of vertices; each query ran two dozen numpy calls). The
+# float operations are the ones of the vectorised form they replaced, in the same order, so
+# the results are the same to the bit (test_nav_waypoint.py checks against that form).
+@njit(cache=True)
+def _closest(a, d, s, seg_len, px, py):
+    best, bk, bt, bx, by = np.inf, 0, 0.0, 0.0, 0.0
+    for k in range(a.shape[0]):
+        dd = d[k, 0] * d[k, 0] + d[k, 1] * d[k, 1]
+        t = 0.0
+        if dd > 0:
+            t = min(max(((px - a[k, 0]) * d[k, 0] + (py - a[k, 1]) * d[k, 1]) / dd, 0.0), 1.0)
+        qx, qy = a[k, 0] + t * d[k, 0], a[k, 1] + t * d[k, 1]
+        ex, ey = qx - px, qy - py
+        dist = math.sqrt(ex * ex + ey * ey)
+        if dist < best:
+            best, bk, bt, bx, by = dist, k, t, qx, qy
+    return best, bx, by, s[bk] + bt * seg_len[bk]
+
+
+@njit(cache=True)
+def _circle_hits(a, d, s, seg_len, px, py, r):
+    n = a.shape[0]
+    pts, arcs = np.empty((2 * n, 2)), np.empty(2 * n)
+    m = 0
+    for k in range(n):
+        fx, fy = a[k, 0] - px, a[k, 1] - py
+        qa = d[k, 0] * d[k, 0] + d[k, 1] * d[k, 1]
+        qb = 2.0 * (fx * d[k, 0] + fy * d[k, 1])
+        qc = (fx * fx + fy * fy) - r * r
+        disc = qb * qb - 4.0 * qa * qc
+        if not (qa > 0 and disc >= 0):
+            continue
+        root = math.sqrt(disc)
+        for t in ((-qb - root) / (2.0 * qa), (-qb + root) / (2.0 * qa)):
+            if 0.0 <= t <= 1.0:
+                pts[m, 0], pts[m, 1] = a[k, 0] + t * d[k, 0], a[k, 1] + t * d[k, 1]
+                arcs[m] = s[k] + t * seg_len[k]
+                m += 1
+    return pts[:m], arcs[:m]

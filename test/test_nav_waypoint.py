@@ -202,3 +202,43 @@ def test_a_new_plan_at_the_same_pose_gives_its_own_subgoal_and_answers_are_not_s
     assert np.allclose(wg.update((0, 0, 0), S)[0], [0, 1.55])
     wg.reset([-10.0, 0.0])  # a new goal at the same pose: the old plan is gone
     assert wg.needs_plan((0, 0, 0), 2 * S) == "initial"
+
+
+def _vectorised_closest(path, p):
+    """The numpy form _Path.closest had before it was compiled: the oracle, bit for bit."""
+    dd = np.einsum("ij,ij->i", path.d, path.d)
+    t = np.einsum("ij,ij->i", p - path.a, path.d) / np.where(dd > 0, dd, 1.0)
+    t = np.clip(np.where(dd > 0, t, 0.0), 0.0, 1.0)
+    q = path.a + t[:, None] * path.d
+    dist = np.linalg.norm(q - p, axis=1)
+    k = int(np.argmin(dist))
+    return float(dist[k]), q[k], float(path.s[k] + t[k] * path.seg_len[k])
+
+
+def _vectorised_circle_hits(path, p, r):
+    f = path.a - p
+    a = np.einsum("ij,ij->i", path.d, path.d)
+    b = 2.0 * np.einsum("ij,ij->i", f, path.d)
+    c = np.einsum("ij,ij->i", f, f) - r * r
+    disc = b * b - 4.0 * a * c
+    ok = (a > 0) & (disc >= 0)
+    root = np.sqrt(np.where(ok, disc, 0.0))
+    den = np.where(ok, 2.0 * a, 1.0)
+    t = np.stack([(-b - root) / den, (-b + root) / den], axis=1)
+    seg, which = np.nonzero(ok[:, None] & (t >= 0.0) & (t <= 1.0))
+    tt = t[seg, which]
+    return path.a[seg] + tt[:, None] * path.d[seg], path.s[seg] + tt * path.seg_len[seg]
+
+
+def test_compiled_path_queries_equal_the_vectorised_form_bit_for_bit():
+    from arena_waypoint.waypoint import _Path
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        pts = np.cumsum(rng.normal(0.0, 0.3, size=(rng.integers(2, 60), 2)), axis=0)
+        pts[rng.integers(0, len(pts))] = pts[0]  # repeated vertices: zero-length segments
+        path, p, r = _Path(pts), rng.normal(0.0, 2.0, size=2), float(rng.uniform(0.1, 3.0))
+        dist, q, arc = path.closest(p)
+        ref = _vectorised_closest(path, p)
+        assert (dist, arc) == (ref[0], ref[2]) and np.array_equal(q, ref[1])
+        got, want = path.circle_hits(p, r), _vectorised_circle_hits(path, p, r)
+        assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
