@@ -82,7 +82,7 @@ class _Path:
 
     def closest(self, p: np.ndarray) -> tuple[float, np.ndarray, float]:
         """(distance [m], closest point, its arc length); ties go to the earliest point."""
-        dist, qx, qy, arc = _closest(self.a, self.d, self.s, self.seg_len, float(p[0]), float(p[1]))
+        dist, qx, qy, arc = closest_on_path(self.pts, len(self.pts), self.s, float(p[0]), float(p[1]))
         return dist, np.array([qx, qy]), arc
 
     def circle_hits(self, p: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray]:
@@ -284,19 +284,24 @@ class WaypointGenerator:
 # float operations are the ones of the vectorised form they replaced, in the same order, so
 # the results are the same to the bit (test_nav_waypoint.py checks against that form).
 @njit(cache=True)
-def _closest(a, d, s, seg_len, px, py):
-    best, bk, bt, bx, by = np.inf, 0, 0.0, 0.0, 0.0
-    for k in range(a.shape[0]):
-        dd = d[k, 0] * d[k, 0] + d[k, 1] * d[k, 1]
+def closest_on_path(pts, m, arc, px, py):
+    """The point of the polyline through ``pts[:m]`` (arc length ``arc[k]`` at vertex k) closest to
+    (px, py): (distance, x, y, its arc length); ties go to the earliest segment. Also the
+    batched training form's (arena_planners.drl.subgoals), so both compute it alike."""
+    best, bx, by, s0 = np.inf, 0.0, 0.0, 0.0
+    for k in range(m - 1):
+        ax, ay = pts[k, 0], pts[k, 1]
+        dx, dy = pts[k + 1, 0] - ax, pts[k + 1, 1] - ay
+        dd = dx * dx + dy * dy
         t = 0.0
         if dd > 0:
-            t = min(max(((px - a[k, 0]) * d[k, 0] + (py - a[k, 1]) * d[k, 1]) / dd, 0.0), 1.0)
-        qx, qy = a[k, 0] + t * d[k, 0], a[k, 1] + t * d[k, 1]
+            t = min(max(((px - ax) * dx + (py - ay) * dy) / dd, 0.0), 1.0)
+        qx, qy = ax + t * dx, ay + t * dy
         ex, ey = qx - px, qy - py
         dist = math.sqrt(ex * ex + ey * ey)
         if dist < best:
-            best, bk, bt, bx, by = dist, k, t, qx, qy
-    return best, bx, by, s[bk] + bt * seg_len[bk]
+            best, bx, by, s0 = dist, qx, qy, arc[k] + t * math.sqrt(dd)
+    return best, bx, by, s0
 
 
 @njit(cache=True)

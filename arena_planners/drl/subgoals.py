@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from arena_sim.errors import ConfigError
-from arena_waypoint.waypoint import WaypointParams
+from arena_waypoint.waypoint import WaypointParams, closest_on_path
 
 REASONS = ("none", "initial", "no_intersection", "off_course", "stuck")
 NONE, INITIAL, NO_INTERSECTION, OFF_COURSE, STUCK = range(5)
@@ -44,26 +44,7 @@ def _horizon(pts, npts, arc, goal, p, r, ratio, sub, found, dist_path):
             found[i] = False
             dist_path[i] = 0.0
             continue
-        # Closest point on the path (ties: the earliest segment).
-        best = math.inf
-        s0 = 0.0
-        for k in range(m - 1):
-            ax = pts[i, k, 0]
-            ay = pts[i, k, 1]
-            dx = pts[i, k + 1, 0] - ax
-            dy = pts[i, k + 1, 1] - ay
-            dd = dx * dx + dy * dy
-            t = 0.0
-            if dd > 0.0:
-                t = ((px - ax) * dx + (py - ay) * dy) / dd
-                t = min(max(t, 0.0), 1.0)
-            qx = ax + t * dx - px
-            qy = ay + t * dy - py
-            d = math.sqrt(qx * qx + qy * qy)
-            if d < best:
-                best = d
-                s0 = arc[i, k] + t * math.sqrt(dd)
-        dist_path[i] = best
+        dist_path[i], _, _, s0 = closest_on_path(pts[i], m, arc[i], px, py)
         length = arc[i, m - 1]
         gx = goal[i, 0] - px
         gy = goal[i, 1] - py
