@@ -226,13 +226,12 @@ class WaypointGenerator:
             sub = path.at(s1)
             return sub, path.between(s0, q, s1, sub)
         sub, s1, is_goal = hit
-        sub = sub.copy()  # the memo keeps the original
         if is_goal:
             local = path.between(s0, q, path.length, path.pts[-1])
             if np.any(local[-1] != self.goal):
                 local = np.vstack([local, self.goal])
             return self.goal.copy(), local
-        return sub, path.between(s0, q, s1, sub)
+        return sub.copy(), path.between(s0, q, s1, sub)  # a copy: the memo keeps the original
 
     # --- internals --------------------------------------------------------------------------
     def _observe(self, pose, stamp_ns: int) -> np.ndarray:
