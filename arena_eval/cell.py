@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from arena_eval.episode import run_episode
+from arena_eval.episode import WIRES, run_episode
 from arena_eval.metrics import EpisodeCollector, EpisodeRecord
 from arena_eval.results import CellKey
 from arena_sim.errors import ConfigError
@@ -34,7 +34,7 @@ class CellSpec:
     cell_index: int = 0
     scenario: str | None = None  # explicit scenario YAML (wins over obstacles/speed's shipped one)
     waypoint_mode: str | None = None  # None: as in params/waypoint.yaml
-    codec_roundtrip: bool = True
+    wire: str = "bytes"  # the round trips of arena_eval.episode.WIRES: "bytes", "values" or "none"
     planner_params: tuple[tuple[str, object], ...] = ()  # overrides of params/<planner>.yaml, e.g. model_path
     global_planner_params: tuple[tuple[str, object], ...] = ()  # overrides of params/global_planner.yaml
     waypoint_params: tuple[tuple[str, object], ...] = ()  # overrides of params/waypoint.yaml
@@ -59,6 +59,8 @@ class CellRunner:
         from arena_sim.simulation import SimParams, Simulation
         from arena_waypoint.waypoint import WaypointGenerator, WaypointParams
 
+        if spec.wire not in WIRES:
+            raise ConfigError(f"wire '{spec.wire}' must be one of {', '.join(WIRES)}")
         self.spec = spec
         robot = RobotParams.load()
         # The planner first: an unknown name fails before the (slower) map and scenario load.
@@ -81,7 +83,7 @@ class CellRunner:
         self.waypoint = WaypointGenerator(load_params(WaypointParams, PARAMS_DIR / "waypoint.yaml",
                                                       "waypoint_generator", overrides or None))
         # The global planner node plans on /map as decoded (float32 resolution on the wire).
-        if spec.codec_roundtrip:
+        if spec.wire != "none":
             from arena_sim import codec
             self.planner_world = codec.roundtrip_world(self.world)
         else:
@@ -95,7 +97,7 @@ class CellRunner:
         seed = episode_seed(self.spec.seed, self.spec.cell_index, episode)
         tap = recording.tap(episode, self.sim.stamp) if recording is not None else None
         events = run_episode(self.sim, self.waypoint, self.global_planner, self.local_planner, seed, episode,
-                             codec_roundtrip=self.spec.codec_roundtrip, world=self.planner_world, tap=tap)
+                             wire=self.spec.wire, world=self.planner_world, tap=tap)
         if recording is not None:
             recording.episode_done(episode)
         collector = EpisodeCollector()

@@ -1,8 +1,9 @@
 """One headless episode: the cores of the ROS graph called in one process, in its step order.
 
 Per observation t_k, exactly as the lockstep graph does it (ARCHITECTURE.md, contracts):
-1. the simulator's observation passes the codec round trip (what /odom, /scan, /goal_pose
-   deliver: float32 scan, yaw -> quaternion -> yaw);
+1. the simulator's observation passes the wire's round trip (what /odom, /scan, /goal_pose
+   deliver: float32 scan, yaw -> quaternion -> yaw; ``wire``: through the serialized bytes, or
+   the same roundings computed directly, see WIRES);
 2. waypoint step: ``reason = waypoint.needs_plan(pose, t_k)``; if set, the global planner
    plans from start = pose(t_k) (as the GetPlan request carries it) with scan(t_k), the plan
    crosses the wire (nav_msgs/Path) and ``waypoint.set_plan(path, t_k)``; every replan but
@@ -31,7 +32,7 @@ from arena_sim.events import replan_event
 
 
 class _NoCodec:
-    """Round trips that change nothing (``codec_roundtrip=False``: faster, not wire-exact)."""
+    """Round trips that change nothing (``wire="none"``: faster, not wire-exact)."""
 
     @staticmethod
     def roundtrip_observation(obs):
@@ -54,14 +55,26 @@ class _NoCodec:
         return np.asarray(obstacles, dtype=float)
 
 
-def _codec(roundtrip: bool):
-    if not roundtrip:
+# How the loop passes values between its cores (module docstring, steps 1-4):
+# "bytes": through the serialized messages the nodes exchange (arena_sim.cdr), for comparisons
+#   with ROS mode; "values": the same roundings computed directly (arena_sim.wire_values, tested
+#   to give the same rows), for sweeps; "none": unrounded (tests of the cores alone).
+WIRES = ("bytes", "values", "none")
+
+
+def _wire(mode: str):
+    if mode == "none":
         return _NoCodec
-    from arena_sim import codec  # imports rclpy's message types: only when asked for
-    return codec
+    if mode == "values":
+        from arena_sim import wire_values
+        return wire_values
+    if mode == "bytes":
+        from arena_sim import cdr  # imports rclpy's message types: only when asked for
+        return cdr
+    raise ValueError(f"wire '{mode}' must be one of {', '.join(WIRES)}")
 
 
-def waypoint_step(obs, waypoint, global_planner, world, codec, episode: int,
+def waypoint_step(obs, waypoint, global_planner, world, wire, episode: int,
                   tap: Callable[[str, Any], None] | None = None) -> tuple[np.ndarray, np.ndarray, list]:
     """The intermediate planner's answer to observation ``obs`` (already round-tripped).
 
@@ -72,7 +85,7 @@ def waypoint_step(obs, waypoint, global_planner, world, codec, episode: int,
     reason = waypoint.needs_plan(obs.pose, stamp)
     if reason:
         # GetPlan: the request's start pose and the planner's scan(t_k), both as received.
-        start = codec.roundtrip_pose(obs.pose, stamp)
+        start = wire.roundtrip_pose(obs.pose, stamp)
         scan_points = obs.replace(pose=np.asarray(start, dtype=float)).scan_points()
         try:
             path = global_planner.plan(world, start[:2], obs.goal, scan_points)
@@ -81,8 +94,9 @@ def waypoint_step(obs, waypoint, global_planner, world, codec, episode: int,
             waypoint.plan_failed(stamp)
         else:
             if tap is not None:
+                from arena_sim import codec
                 tap("/plan", codec.encode_path(path, stamp))
-            waypoint.set_plan(codec.roundtrip_plan(path, stamp), stamp)
+            waypoint.set_plan(wire.roundtrip_plan(path, stamp), stamp)
         if reason != "initial":
             events.append(replan_event(episode, stamp, reason))
     # Without any plan yet, update() answers the goal and [robot, goal].
@@ -99,7 +113,7 @@ def _tap_observation(tap, codec, obs, scan_time: float) -> None:
 
 
 def run_episode(sim, waypoint, global_planner, local_planner, seed, episode: int,
-                codec_roundtrip: bool = True, world=None,
+                wire: str = "bytes", world=None,
                 on_step: Callable[[Any], None] | None = None,
                 tap: Callable[[str, Any], None] | None = None) -> list[dict]:
     """Run one episode to its end; return all its events in order (episode_start ... episode_end).
@@ -108,7 +122,9 @@ def run_episode(sim, waypoint, global_planner, local_planner, seed, episode: int
     arena_sim.seeds); ``world`` defaults to ``sim.world`` (the map the global planner
     sees). ``on_step(obs)`` is called with each observation the local planner gets.
     """
-    codec = _codec(codec_roundtrip or tap is not None)
+    wire = _wire("bytes" if wire == "none" and tap is not None else wire)
+    if tap is not None:
+        from arena_sim import codec  # the messages the nodes publish, for the tap
     world = world if world is not None else sim.world
     sim_obs, events = sim.reset(seed, episode)
     events = list(events)
@@ -123,8 +139,8 @@ def run_episode(sim, waypoint, global_planner, local_planner, seed, episode: int
     needs_obstacles = bool(getattr(local_planner, "needs_obstacles", False))
     while not sim.done:
         t = sim_obs.stamp
-        obs = codec.roundtrip_observation(sim_obs.replace(subgoal=None, local_plan=None, obstacles=None))
-        subgoal, local_plan, wp_events = waypoint_step(obs, waypoint, global_planner, world, codec, episode, tap)
+        obs = wire.roundtrip_observation(sim_obs.replace(subgoal=None, local_plan=None, obstacles=None))
+        subgoal, local_plan, wp_events = waypoint_step(obs, waypoint, global_planner, world, wire, episode, tap)
         events.extend(wp_events)
         if tap is not None:
             for ev in wp_events:
@@ -135,15 +151,15 @@ def run_episode(sim, waypoint, global_planner, local_planner, seed, episode: int
         # /odom, /scan, /goal_pose plus /subgoal, /local_plan (and /obstacles) as received.
         obstacles = None
         if needs_obstacles and sim_obs.obstacles is not None:
-            obstacles = codec.roundtrip_obstacles(sim_obs.obstacles, t)
-        planner_obs = obs.replace(subgoal=codec.roundtrip_pose(subgoal, t)[:2],
-                                  local_plan=codec.roundtrip_plan(local_plan, t), obstacles=obstacles)
+            obstacles = wire.roundtrip_obstacles(sim_obs.obstacles, t)
+        planner_obs = obs.replace(subgoal=wire.roundtrip_pose(subgoal, t)[:2],
+                                  local_plan=wire.roundtrip_plan(local_plan, t), obstacles=obstacles)
         if on_step is not None:
             on_step(planner_obs)
         v, w = local_planner.compute(planner_obs)
         if tap is not None:
             tap("/cmd_vel", codec.encode_command(v, w, t))
-        v, w = codec.roundtrip_command(v, w, planner_obs.stamp)[:2]
+        v, w = wire.roundtrip_command(v, w, planner_obs.stamp)[:2]
         sim_obs, step_events = sim.step(v, w)
         events.extend(step_events)
         if tap is not None:

@@ -34,7 +34,7 @@ def evaluate(model: str, map_: str, obstacles: int, speed: float, seed: int, cel
     """One row: the model on ``episodes`` episodes of one cell (headless, as arena_eval.run)."""
     from arena_eval.cell import CellRunner, CellSpec
 
-    runner = CellRunner(CellSpec(planner, map_, obstacles, speed, seed, cell_index, codec_roundtrip=False,
+    runner = CellRunner(CellSpec(planner, map_, obstacles, speed, seed, cell_index, wire="none",
                                  planner_params=(("model_path", model),)))
     recs = []
     for k in range(episodes):

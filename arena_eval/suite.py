@@ -69,7 +69,8 @@ def grid(suite: SuiteParams) -> list[CellSpec]:
     for cell_index, (map_, n, v) in enumerate(scenarios):
         for planner in suite.planners:
             specs.append(CellSpec(planner=planner, map=map_, obstacles=n, speed=v, seed=suite.seed,
-                                  cell_index=cell_index, waypoint_mode=suite.waypoint_mode or None))
+                                  cell_index=cell_index, waypoint_mode=suite.waypoint_mode or None,
+                                  wire="values"))
     return specs
 
 

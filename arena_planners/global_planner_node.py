@@ -34,7 +34,7 @@ from rclpy.task import Future
 from std_srvs.srv import Trigger
 
 from arena_planners.astar import PARAMS_FILE, PARAMS_NODE, AStarParams, AStarPlanner
-from arena_sim import codec
+from arena_sim import cdr, codec
 from arena_sim.errors import PlanningError
 from arena_sim.node_toolkit import (answer_not_ready, core_parameters, core_source, errors_named, node_parameter,
                                     node_params_file, params_source, run_node, step_subscription)
@@ -83,7 +83,7 @@ class GlobalPlannerNode(Node):
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)  # lockstep stalls sim time, not this
 
         self.create_subscription(codec.TOPICS["/map"].msg_type, "/map", self._on_map, codec.qos_for("/map"))
-        step_subscription(self, "/scan", self._on_scan)
+        step_subscription(self, "/scan", self._on_scan, raw=True)  # kept as bytes, read when a plan uses it
         self._plan_pub = self.create_publisher(codec.TOPICS["/plan"].msg_type, "/plan", codec.qos_for("/plan"))
         # Reentrant: a request awaiting its scan must not keep the next request (or the scan
         # subscription, in the default group) from running.
@@ -118,7 +118,7 @@ class GlobalPlannerNode(Node):
     def _on_scan(self, msg) -> None:
         # Only the stamp now: a scan is decoded (and checked) when a plan uses it.
         try:
-            stamp = codec.time_to_stamp(msg.header.stamp)
+            stamp = cdr.stamp_of(msg, "LaserScan")
         except codec.MessageError as e:
             self.get_logger().error(f"skipping malformed /scan: {e}")
             return
@@ -208,7 +208,7 @@ class GlobalPlannerNode(Node):
     def _scan_points(scan_msg, start: np.ndarray) -> np.ndarray:
         """Scan hits in the map frame seen from the request's start pose (Observation.scan_points,
         exactly as the headless loop computes them)."""
-        sc = codec.decode_scan(scan_msg)
+        sc = cdr.scan_from_bytes(scan_msg)
         obs = Observation(stamp=sc.stamp, pose=start, velocity=np.zeros(2), scan=sc.ranges, angle_min=sc.angle_min,
                           angle_increment=sc.angle_increment, range_max=sc.range_max, goal=start[:2],
                           range_min=sc.range_min)

@@ -33,7 +33,7 @@ from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from arena_planners.base import LocalPlanner, make_planner, params_file
-from arena_sim import codec
+from arena_sim import cdr, codec
 from arena_sim.node_toolkit import (LockstepAnswers, answer_not_ready, core_parameters, core_source, errors_named,
                                     node_parameter, node_params_file, params_source, run_node, step_publisher,
                                     step_subscription)
@@ -43,9 +43,18 @@ NODE_NAME = "local_planner"
 MAX_PENDING = 64  # incomplete stamps kept (a lost message must not grow the buffer forever)
 
 
-# Each part is decoded once on arrival to reject a malformed one before it joins a step.
-_VALIDATE = {"odom": codec.decode_odom, "scan": codec.decode_scan, "subgoal": codec.decode_subgoal,
-             "local_plan": codec.decode_path, "obstacles": codec.decode_obstacles}
+# Each part is decoded once, on arrival, so a malformed one is rejected before it joins a step.
+# The per-step parts arrive as serialized bytes (arena_sim.cdr: rclpy would build a Python object
+# per nested message); /obstacles as a PointCloud2.
+_DECODE = {"odom": cdr.odom_from_bytes, "scan": cdr.scan_from_bytes,
+           "subgoal": lambda data: cdr.pose_from_bytes(data, "subgoal"), "local_plan": cdr.path_from_bytes,
+           "obstacles": codec.decode_obstacles}
+_RAW = ("odom", "scan", "subgoal", "local_plan")
+
+
+def _stamp_of(key: str, part) -> int:
+    """The stamp of a decoded part (odom: (pose, velocity, stamp); scan: a Scan; others: (value, stamp))."""
+    return part.stamp if key == "scan" else part[-1]
 
 
 # --- the node --------------------------------------------------------------------------
@@ -83,8 +92,8 @@ class LocalPlannerNode(Node):
         self._required = ("odom", "scan", "subgoal", "local_plan") + (
             ("obstacles",) if self.planner.needs_obstacles else ())
 
-        self._goal = None  # the latest /goal_pose message since the last reset
-        self._pending: OrderedDict[int, dict] = OrderedDict()  # stamp -> {topic key: msg}
+        self._goal = None  # the latest /goal_pose (x, y) since the last reset
+        self._pending: OrderedDict[int, dict] = OrderedDict()  # stamp -> {topic key: decoded part}
         self.answered = self.resent = self.dropped = 0
 
         self._cmd_pub = step_publisher(self, "/cmd_vel")
@@ -92,7 +101,7 @@ class LocalPlannerNode(Node):
         if self.planner.needs_obstacles:
             topics["obstacles"] = "/obstacles"
         for key, topic in topics.items():
-            step_subscription(self, topic, lambda msg, key=key: self._on_part(key, msg))
+            step_subscription(self, topic, lambda msg, key=key: self._on_part(key, msg), raw=key in _RAW)
         self.create_subscription(codec.TOPICS["/goal_pose"].msg_type, "/goal_pose", self._on_goal,
                                  codec.qos_for("/goal_pose"))
         self.create_service(Trigger, "~/reset", self._on_reset)
@@ -101,12 +110,12 @@ class LocalPlannerNode(Node):
     # --- callbacks ------------------------------------------------------------------------
     def _on_part(self, key: str, msg) -> None:
         try:
-            stamp = codec.time_to_stamp(msg.header.stamp)
-            _VALIDATE[key](msg)  # a bad part is rejected alone, not the whole step
+            part = _DECODE[key](msg)  # a bad part is rejected alone, not the whole step
         except codec.MessageError as e:
             self._reject(f"{key}: {e}")
             return
-        cached = self._book.cached(stamp)  # a TwistStamped sent
+        stamp = _stamp_of(key, part)
+        cached = self._book.cached(stamp)  # the /cmd_vel bytes sent
         if cached is not None:
             if key == "odom":  # the simulator re-sent step t_k: one re-send per re-sent step
                 self._cmd_pub.publish(cached)
@@ -121,17 +130,17 @@ class LocalPlannerNode(Node):
             slot = self._pending[stamp] = {}
             while len(self._pending) > MAX_PENDING:
                 self._pending.popitem(last=False)
-        slot[key] = msg
+        slot[key] = part
         self._try_answer(stamp)
 
     def _on_goal(self, msg) -> None:
         try:
-            codec.decode_goal(msg)
+            goal = codec.decode_goal(msg)
             stamp = codec.time_to_stamp(msg.header.stamp)
         except codec.MessageError as e:
             self._reject(f"goal_pose: {e}")
             return
-        self._goal, self._book.goal_stamp = msg, stamp
+        self._goal, self._book.goal_stamp = goal, stamp
         for s in [s for s in self._pending if s < stamp]:  # a goal applies from its stamp on
             del self._pending[s]
         for s in sorted(self._pending):
@@ -155,13 +164,13 @@ class LocalPlannerNode(Node):
             return
         del self._pending[stamp]
         try:
-            obs = codec.observation_from_messages(slot["odom"], slot["scan"], self._goal, slot["subgoal"],
-                                                  slot["local_plan"], slot.get("obstacles"))
+            obs = codec.assemble_observation(slot["odom"], slot["scan"], self._goal, slot["subgoal"],
+                                             slot["local_plan"], slot.get("obstacles"))
         except codec.MessageError as e:
             self._reject(f"observation at {stamp} ns: {e}")
             return
         v, w = self.planner.compute(obs)
-        cmd = codec.encode_command(v, w, stamp)
+        cmd = cdr.command_bytes(v, w, stamp)
         self._cmd_pub.publish(cmd)
         self.answered += 1
         self._book.answered(stamp, cmd)

@@ -1,8 +1,9 @@
 """The one codec: every ROS message of the topic table <-> core types.
 
-Every node converts messages here and nowhere else, and the headless runner passes its
-observations, plans and commands through the ``roundtrip_*`` helpers (encode -> decode
-through the message classes). So both modes see the same rounding: float32 scan ranges
+Every node converts messages here or in ``arena_sim.cdr`` (the per-step messages as serialized
+bytes, read and written with the checks of this module), and the headless runner passes its
+observations, plans and commands through round trips that equal the ``roundtrip_*`` helpers
+here (encode -> decode through the message classes) bit for bit. So both modes see the same rounding: float32 scan ranges
 and LaserScan angles, float32 obstacle states, yaw -> quaternion -> yaw, float32 map
 resolution. Encoders round float32 fields themselves, so a message holds exactly what a
 DDS hop delivers and CDR serialization changes nothing (``wire`` proves it in the tests;
@@ -115,11 +116,15 @@ def yaw_to_quaternion(yaw: float) -> Quaternion:
 
 def quaternion_to_yaw(q: Quaternion) -> float:
     """Yaw [rad] in (-pi, pi] of a quaternion; raises MessageError for a zero or non-finite one."""
-    vals = (q.x, q.y, q.z, q.w)
-    n2 = sum(v * v for v in vals)
+    return yaw_of(q.x, q.y, q.z, q.w)
+
+
+def yaw_of(x: float, y: float, z: float, w: float) -> float:
+    """quaternion_to_yaw of the quaternion (x, y, z, w)."""
+    n2 = sum(v * v for v in (x, y, z, w))
     if not math.isfinite(n2) or n2 < 1e-12:
-        raise MessageError(f"quaternion {vals} is not a rotation")
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        raise MessageError(f"quaternion {(x, y, z, w)} is not a rotation")
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
 def _f32(x: float) -> float:
@@ -149,15 +154,21 @@ def decode_clock(msg: Clock) -> int:
 # --- poses: /goal_pose, /subgoal -------------------------------------------------------
 def encode_pose(pose: Iterable[float], stamp: int, frame_id: str = MAP_FRAME) -> PoseStamped:
     """(x, y) or (x, y, theta) in ``frame_id`` -> PoseStamped (theta 0 for a 2-D point)."""
-    p = np.asarray(pose, dtype=float).ravel()
-    if p.shape not in ((2,), (3,)):
-        raise MessageError(f"pose must be (x, y) or (x, y, theta), got shape {p.shape}")
+    x, y, yaw = pose_values(pose)
     msg = PoseStamped()
     msg.header.stamp = stamp_to_time(stamp)
     msg.header.frame_id = frame_id
-    msg.pose.position.x, msg.pose.position.y = float(p[0]), float(p[1])
-    msg.pose.orientation = yaw_to_quaternion(float(p[2]) if p.size == 3 else 0.0)
+    msg.pose.position.x, msg.pose.position.y = x, y
+    msg.pose.orientation = yaw_to_quaternion(yaw)
     return msg
+
+
+def pose_values(pose: Iterable[float]) -> tuple[float, float, float]:
+    """(x, y) or (x, y, theta) -> (x, y, theta), theta 0 for a 2-D point; MessageError for another shape."""
+    p = np.asarray(pose, dtype=float).ravel()
+    if p.shape not in ((2,), (3,)):
+        raise MessageError(f"pose must be (x, y) or (x, y, theta), got shape {p.shape}")
+    return float(p[0]), float(p[1]), float(p[2]) if p.size == 3 else 0.0
 
 
 def decode_pose(msg: PoseStamped, what: str = "PoseStamped") -> tuple[np.ndarray, int]:
@@ -183,32 +194,39 @@ decode_subgoal = decode_goal
 
 
 # --- paths: /plan, /local_plan ---------------------------------------------------------
-def encode_path(path: np.ndarray, stamp: int, frame_id: str = MAP_FRAME) -> Path:
-    """(N, 2) points [m] -> nav_msgs/Path; each pose faces the next point (for viewers).
-
-    The poses share the path's header object (same stamp and frame). They are built by
-    filling the message slots directly (``object.__new__``): rosidl's constructors and
-    checked setters cost about 40 us per pose here, and the waypoint node sends a local
-    plan every lockstep step; the values are checked here instead (finite floats).
-    """
+def path_orientations(path: np.ndarray) -> tuple[np.ndarray, list, list]:
+    """(N, 2) points, checked, and the quaternion (z, w) of each pose: facing the next point
+    (the last one keeps the previous heading)."""
     pts = np.asarray(path, dtype=float)
     if pts.ndim != 2 or pts.shape[1] < 2:
         raise MessageError(f"path must be (N, 2), got shape {pts.shape}")
     pts = pts[:, :2]
     if not np.isfinite(pts).all():
         raise MessageError("path: non-finite point")
-    msg = Path()
-    msg.header.stamp = stamp_to_time(stamp)
-    msg.header.frame_id = frame_id
     if len(pts) > 1:
         d = np.diff(pts, axis=0)
         yaws = np.arctan2(d[:, 1], d[:, 0])
         yaws = np.append(yaws, yaws[-1])
     else:
         yaws = np.zeros(len(pts))
+    return pts, np.sin(0.5 * yaws).tolist(), np.cos(0.5 * yaws).tolist()
+
+
+def encode_path(path: np.ndarray, stamp: int, frame_id: str = MAP_FRAME) -> Path:
+    """(N, 2) points [m] -> nav_msgs/Path; each pose faces the next point (for viewers).
+
+    The poses share the path's header object (same stamp and frame). They are built by
+    filling the message slots directly (``object.__new__``): rosidl's constructors and
+    checked setters cost about 40 us per pose here; the values are checked here instead
+    (finite floats). The nodes on the lockstep path publish ``arena_sim.cdr.path_bytes``.
+    """
+    pts, qzs, qws = path_orientations(path)
+    msg = Path()
+    msg.header.stamp = stamp_to_time(stamp)
+    msg.header.frame_id = frame_id
     header, new = msg.header, object.__new__
     poses = []
-    for (x, y), qz, qw in zip(pts.tolist(), np.sin(0.5 * yaws).tolist(), np.cos(0.5 * yaws).tolist()):
+    for (x, y), qz, qw in zip(pts.tolist(), qzs, qws):
         position = new(Point)
         position._x, position._y, position._z, position._check_fields = x, y, 0.0, False
         orientation = new(Quaternion)
@@ -225,10 +243,15 @@ def encode_path(path: np.ndarray, stamp: int, frame_id: str = MAP_FRAME) -> Path
 
 def decode_path(msg: Path) -> tuple[np.ndarray, int]:
     """nav_msgs/Path in ``map`` -> ((N, 2) points, stamp)."""
-    _check_frame("Path", msg.header.frame_id, (MAP_FRAME,))
     pts = np.array([(p.pose.position.x, p.pose.position.y) for p in msg.poses], dtype=float).reshape(-1, 2)
+    return path_points(msg, pts)
+
+
+def path_points(msg, pts: np.ndarray, what: str = "Path") -> tuple[np.ndarray, int]:
+    """A received path's points, checked (frame ``map``, finite), and its stamp."""
+    _check_frame(what, msg.header.frame_id, (MAP_FRAME,))
     if not np.isfinite(pts).all():
-        raise MessageError("Path: non-finite point")
+        raise MessageError(f"{what}: non-finite point")
     return pts, time_to_stamp(msg.header.stamp)
 
 
@@ -443,23 +466,35 @@ def observation_from_messages(odom: Odometry, scan: LaserScan, goal: PoseStamped
     Raises MessageError if scan, subgoal, local plan or obstacles carry another stamp than
     odom (lockstep answers belong to exactly one step).
     """
-    pose, vel, stamp = decode_odom(odom)
-    sc = decode_scan(scan)
-    parts = {"scan": sc.stamp}
+    return assemble_observation(
+        decode_odom(odom), decode_scan(scan), goal,
+        subgoal=None if subgoal is None else decode_pose(subgoal, "subgoal"),
+        local_plan=None if local_plan is None else decode_path(local_plan),
+        obstacles=None if obstacles is None else decode_obstacles(obstacles))
+
+
+def assemble_observation(odom: tuple, scan: Scan, goal, subgoal: tuple | None = None,
+                         local_plan: tuple | None = None, obstacles: tuple | None = None) -> Observation:
+    """An Observation from the decoded parts of one step t_k (the odom stamp): ``odom`` as
+    decode_odom returns it, ``scan`` a Scan, ``goal`` a /goal_pose message or its decoded (x, y);
+    ``subgoal``, ``local_plan``, ``obstacles`` as decode_pose, decode_path, decode_obstacles return
+    them ((value, stamp)). MessageError if a part carries another stamp than odom."""
+    pose, vel, stamp = odom
+    parts = {"scan": scan.stamp}
     sg = lp = ob = None
     if subgoal is not None:
-        sg_pose, parts["subgoal"] = decode_pose(subgoal, "subgoal")
-        sg = sg_pose[:2]
+        sg, parts["subgoal"] = subgoal[0][:2], subgoal[1]
     if local_plan is not None:
-        lp, parts["local_plan"] = decode_path(local_plan)
+        lp, parts["local_plan"] = local_plan
     if obstacles is not None:
-        ob, parts["obstacles"] = decode_obstacles(obstacles)
+        ob, parts["obstacles"] = obstacles
     for what, s in parts.items():
         if s != stamp:
             raise MessageError(f"{what} stamped {s} ns does not match odom stamp {stamp} ns")
-    return Observation(stamp=stamp, pose=pose, velocity=vel, scan=sc.ranges, angle_min=sc.angle_min,
-                       angle_increment=sc.angle_increment, range_max=sc.range_max, goal=decode_goal(goal),
-                       subgoal=sg, local_plan=lp, obstacles=ob, range_min=sc.range_min)
+    goal_xy = decode_goal(goal) if isinstance(goal, PoseStamped) else np.array(goal, dtype=float)
+    return Observation(stamp=stamp, pose=pose, velocity=vel, scan=scan.ranges, angle_min=scan.angle_min,
+                       angle_increment=scan.angle_increment, range_max=scan.range_max, goal=goal_xy,
+                       subgoal=sg, local_plan=lp, obstacles=ob, range_min=scan.range_min)
 
 
 # --- events: /arena/events -------------------------------------------------------------

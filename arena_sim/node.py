@@ -45,7 +45,7 @@ from rclpy.duration import Duration
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from arena_sim import codec
+from arena_sim import cdr, codec
 from arena_sim.errors import ConfigError, one_line
 from arena_sim.events import suite_end_event
 from arena_sim.node_toolkit import NOT_READY, ROS_PARAMS, params_files, run_node
@@ -159,12 +159,12 @@ class SimulatorNode(Node):
                                 "/goal_pose", "/arena/events")}
         self._step_pubs = [self._pubs[t] for t in STEP_TOPICS]
         dt = self.robot.control_dt
-        # Odometry and LaserScan are refilled in place each step (publishing copies them out).
-        odom_msg, scan_msg = codec.TOPICS["/odom"].msg_type(), codec.TOPICS["/scan"].msg_type()
-        self._encoders = [lambda o: codec.encode_odom(o, odom_msg), lambda o: codec.encode_scan(o, dt, scan_msg),
+        # /odom and /scan go out as serialized bytes, /cmd_vel comes in as bytes (arena_sim.cdr:
+        # no rclpy message objects to build per step).
+        self._encoders = [cdr.odom_bytes, lambda o: cdr.scan_bytes(o, dt),
                           lambda o: codec.encode_clock(o.stamp), lambda o: codec.encode_obstacles(o.obstacles, o.stamp)]
         self._cmd_sub = self.create_subscription(codec.TOPICS["/cmd_vel"].msg_type, "/cmd_vel", self._on_cmd,
-                                                 codec.qos_for("/cmd_vel"))
+                                                 codec.qos_for("/cmd_vel"), raw=True)
         self._reset_clients = {name: self.create_client(Trigger, name) for name in cfg.reset_services}
 
         self.finished = False
@@ -348,7 +348,7 @@ class SimulatorNode(Node):
     # --- callbacks -----------------------------------------------------------------------
     def _on_cmd(self, msg) -> None:
         try:
-            v, w, stamp = codec.decode_command(msg)
+            v, w, stamp = cdr.command_from_bytes(msg)
         except codec.MessageError as e:
             self.dropped += 1
             self.get_logger().error(f"dropped /cmd_vel: {e}", throttle_duration_sec=5.0)

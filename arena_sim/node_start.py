@@ -7,6 +7,10 @@ Runs before the node's own (slow) imports of rclpy, numba and torch:
   exits at once if the launcher is already gone (``ARENA_LAUNCHER_PID``), so a killed launcher
   or a closed terminal leaves no node running.
 Then it runs ``MODULE`` as ``__main__`` with the remaining arguments, as ``python -m`` would.
+
+``ARENA_PROFILE_DIR=DIR``: the node runs under cProfile, timed by its main thread's CPU time
+(what the executor, the callbacks and the message conversions cost, not the waits), and
+writes ``DIR/<MODULE>.prof`` when it stops (read it with ``python -m pstats``).
 """
 from __future__ import annotations
 
@@ -17,6 +21,7 @@ import signal
 import sys
 
 LAUNCHER_PID_ENV = "ARENA_LAUNCHER_PID"
+PROFILE_DIR_ENV = "ARENA_PROFILE_DIR"
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
@@ -43,7 +48,20 @@ def main(argv: list[str] | None = None) -> None:
         print("usage: python -m arena_sim.node_start MODULE [ARGS...]", file=sys.stderr)
         raise SystemExit(2)
     sys.argv = [argv[0]] + argv[1:]
-    runpy.run_module(argv[0], run_name="__main__", alter_sys=True)
+    profile_dir = os.environ.get(PROFILE_DIR_ENV)
+    if not profile_dir:
+        runpy.run_module(argv[0], run_name="__main__", alter_sys=True)
+        return
+    import cProfile
+    import time
+    profiler = cProfile.Profile(time.thread_time)
+    profiler.enable()
+    try:
+        runpy.run_module(argv[0], run_name="__main__", alter_sys=True)
+    finally:
+        profiler.disable()
+        os.makedirs(profile_dir, exist_ok=True)
+        profiler.dump_stats(os.path.join(profile_dir, f"{argv[0]}.prof"))
 
 
 if __name__ == "__main__":

@@ -147,13 +147,17 @@ def core_parameters(node: Node, node_keys: Iterable[str]) -> dict:
 
 
 # --- per-step topics --------------------------------------------------------------------
-def step_subscription(node: Node, topic: str, callback):
+def step_subscription(node: Node, topic: str, callback, raw: bool = False):
     """Subscribe a per-step topic of the table (QoS from the codec) without rclpy's default QoS
     event handlers: each handler is a waitable that every executor wake-up walks, about a
     third of a message's executor cost here. Both ends use the codec's profiles, so the
-    incompatible-QoS warning they would give cannot fire; latched topics keep them."""
+    incompatible-QoS warning they would give cannot fire; latched topics keep them.
+
+    ``raw``: the callback gets the serialized bytes (read them with ``arena_sim.cdr``) instead of
+    a message that rclpy builds object by object."""
     return node.create_subscription(codec.TOPICS[topic].msg_type, topic, callback, codec.qos_for(topic),
-                                    event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+                                    event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False),
+                                    raw=raw)
 
 
 def step_publisher(node: Node, topic: str):

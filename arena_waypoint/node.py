@@ -44,7 +44,7 @@ from rclpy.node import Node
 from rclpy.task import Future
 from std_srvs.srv import Trigger
 
-from arena_sim import codec
+from arena_sim import cdr, codec
 from arena_sim.errors import PlanningError
 from arena_sim.events import replan_event
 from arena_sim.node_toolkit import (LockstepAnswers, answer_not_ready, core_parameters, core_source, errors_named,
@@ -109,7 +109,7 @@ class WaypointNode(Node):
         self._plan_pub = step_publisher(self, "/local_plan")
         self._event_pub = self.create_publisher(codec.TOPICS["/arena/events"].msg_type, "/arena/events",
                                                 codec.qos_for("/arena/events"))
-        step_subscription(self, "/odom", self._on_odom)
+        step_subscription(self, "/odom", self._on_odom, raw=True)  # bytes: see arena_sim.cdr
         self.create_subscription(codec.TOPICS["/goal_pose"].msg_type, "/goal_pose", self._on_goal,
                                  codec.qos_for("/goal_pose"))
         self.create_subscription(codec.TOPICS["/arena/events"].msg_type, "/arena/events", self._on_event,
@@ -123,11 +123,11 @@ class WaypointNode(Node):
     # --- inputs ---------------------------------------------------------------------------
     def _on_odom(self, msg) -> None:
         try:
-            pose, _, stamp = codec.decode_odom(msg)
+            pose, _, stamp = cdr.odom_from_bytes(msg)
         except codec.MessageError as e:
             self.get_logger().error(f"skipping malformed /odom: {e}")
             return
-        cached = self._book.cached(stamp)  # (subgoal msg, local_plan msg) sent
+        cached = self._book.cached(stamp)  # (subgoal, local_plan) bytes sent
         if cached is not None:  # the simulator re-sent step t_k
             self._publish(*cached)
             self.resent += 1
@@ -269,14 +269,14 @@ class WaypointNode(Node):
 
     def _answer(self, stamp: int, pose: np.ndarray) -> None:
         subgoal, local_plan = self.wg.update(pose, stamp)
-        answer = (codec.encode_subgoal(subgoal, stamp), codec.encode_path(local_plan, stamp))
+        answer = (cdr.pose_bytes(np.asarray(subgoal, dtype=float)[:2], stamp), cdr.path_bytes(local_plan, stamp))
         self._publish(*answer)
         self.answered += 1
         self._book.answered(stamp, answer)
 
-    def _publish(self, subgoal_msg, local_plan_msg) -> None:
-        self._plan_pub.publish(local_plan_msg)
-        self._sub_pub.publish(subgoal_msg)
+    def _publish(self, subgoal, local_plan) -> None:
+        self._plan_pub.publish(local_plan)
+        self._sub_pub.publish(subgoal)
 
     # --- replan events --------------------------------------------------------------------
     def _episode_at(self, stamp: int) -> int | None:

@@ -2,8 +2,8 @@
 
     .venv/bin/python bench/grid_cost.py [--planners dwa,mpc,teb,drl] [--episodes 2] [--seed 9]
 
-Runs a fixed sample of headless episodes per planner (``arena_eval.cell.CellRunner``, codec
-round trips on, as the suites run them): both maps, a low cell (5 obstacles, 0.1 m/s) and a high
+Runs a fixed sample of headless episodes per planner (``arena_eval.cell.CellRunner``, round
+trips on, as the suites run them: ``--wire values``; ``bytes`` as ``arena_eval.run`` does): both maps, a low cell (5 obstacles, 0.1 m/s) and a high
 one (20 obstacles, 0.3 m/s). Every part of the loop is timed by wrapping its call: the local
 planner's compute, the simulator's step, the waypoint generator (needs_plan + update), A*; the
 rest (codec round trips, events, metrics, the loop) is the episode's wall time minus those.
@@ -48,12 +48,12 @@ class Timed:
         setattr(obj, name, timed)
 
 
-def measure(planner: str, episodes: int, seed: int) -> dict:
+def measure(planner: str, episodes: int, seed: int, wire: str = "values") -> dict:
     totals: dict = defaultdict(float)
     episode_s = []
     for cell_index, (map_, n, v) in enumerate(CELLS):
         runner = CellRunner(CellSpec(planner=planner, map=map_, obstacles=n, speed=v, seed=seed,
-                                     cell_index=cell_index))
+                                     cell_index=cell_index, wire=wire))
         runner.run(0)  # warm-up: compilation and first-call costs are not the grid's
         Timed(totals, "planner", runner.local_planner, "compute")
         Timed(totals, "simulator", runner.sim, "step")
@@ -78,6 +78,8 @@ def main() -> int:
     ap.add_argument("--planners", default="dwa,mpc,teb,drl")
     ap.add_argument("--episodes", type=int, default=2, help="timed episodes per sample cell (default 2)")
     ap.add_argument("--seed", type=int, default=9, help="suite seed of the sample (default 9)")
+    ap.add_argument("--wire", default="values", choices=("values", "bytes"),
+                    help="the loop's round trips (default values, as arena_eval.suite runs)")
     args = ap.parse_args()
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
     print("| planner | planner ms/step | simulator | waypoint | A* | rest (codec, events, loop) | total ms/step "
@@ -85,7 +87,7 @@ def main() -> int:
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     hours, overhead = 0.0, []
     for planner in planners:
-        m = measure(planner, args.episodes, args.seed)
+        m = measure(planner, args.episodes, args.seed, args.wire)
         h = m["episode_s"] * GRID_EPISODES_PER_PLANNER / JOBS / 3600.0
         hours += h
         ms = m["ms"]

@@ -62,7 +62,7 @@ def record(robot, episodes: int, episode_s: float, obstacles: int, seed: int):
     recorder = Recorder(robot)
     for e in range(episodes):
         run_episode(sim, WaypointGenerator(WaypointParams.load()), AStarPlanner(robot, AStarParams.load()),
-                    recorder, np.random.SeedSequence([seed, 0, e]), e, codec_roundtrip=False)
+                    recorder, np.random.SeedSequence([seed, 0, e]), e, wire="none")
     return recorder.observations
 
 

@@ -69,7 +69,7 @@ def test_resume_after_a_crash_gives_the_same_files(reference, cell, tmp_path):
 
 def test_without_codec_round_trip_the_loop_still_runs(reference, cell):
     from arena_eval.cell import CellRunner, CellSpec
-    spec = CellSpec("dwa", "empty", None, None, 3, scenario=cell[cell.index("--scenario") + 1], codec_roundtrip=False)
+    spec = CellSpec("dwa", "empty", None, None, 3, scenario=cell[cell.index("--scenario") + 1], wire="none")
     rec = CellRunner(spec).run(0)
     ref = read_episodes(reference / "episodes.csv")[0]
     assert rec.reason == ref["reason"]  # same episode; rounding may move the numbers slightly

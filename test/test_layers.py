@@ -16,7 +16,8 @@ LAUNCHER = "arena_sim.bringup"
 # The base inside arena_sim: what every package may use, importing nothing of the simulator.
 # The grid map type (world, with its distance field) is part of it: the codec decodes /map into it.
 BASE = frozenset("arena_sim." + m for m in (
-    "errors", "params", "types", "events", "seeds", "codec", "node_toolkit", "world", "distance_field"))
+    "errors", "params", "types", "events", "seeds", "codec", "cdr", "wire_values", "node_toolkit", "world",
+    "distance_field"))
 
 
 def _module(path: Path, root: Path) -> str:

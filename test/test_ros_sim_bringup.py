@@ -235,3 +235,13 @@ def test_resume_with_nothing_left_and_no_driver_finishes_at_once(tmp_path):
     assert rc == 0, "".join(run.lines[-20:]) + run.err
     assert "suite finished" in "".join(run.lines)
     assert (out / "summary.csv").is_file()
+
+
+def test_a_node_started_with_arena_profile_dir_writes_its_cpu_profile(tmp_path):
+    import pstats
+    env = dict(os.environ, ARENA_PROFILE_DIR=str(tmp_path / "prof"))
+    run = subprocess.run([sys.executable, "-m", "arena_sim.node_start", "json.tool", "--help"], env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr  # the module's own exit code, after the profile is written
+    stats = pstats.Stats(str(tmp_path / "prof" / "json.tool.prof"))
+    assert any(name == "main" and path.endswith("tool.py") for path, _, name in stats.stats)
