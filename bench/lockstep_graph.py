@@ -84,9 +84,8 @@ def graph_run(args, domain_id: int, record: bool = False) -> tuple[float, dict[s
     sim minute or NaN)."""
     import rclpy
     from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-
     from arena_sim import codec
+    from arena_sim.node_toolkit import make_executor, step_subscription
 
     ctx = Context()
     rclpy.init(context=ctx, domain_id=domain_id)
@@ -104,10 +103,17 @@ def graph_run(args, domain_id: int, record: bool = False) -> tuple[float, dict[s
             done.set()
 
     marks: dict = {}
-    node.create_subscription(codec.TOPICS["/clock"].msg_type, "/clock", on_clock, codec.qos_for("/clock"))
-    executor = SingleThreadedExecutor(context=ctx)
+    # The observer is a sixth process on the same cores: it takes /clock raw through the
+    # EventsExecutor, the lightest reader (a SingleThreadedExecutor spends ~0.5 ms CPU per message).
+    step_subscription(node, "/clock", on_clock, raw=True)
+    executor = make_executor("events", context=ctx)
     executor.add_node(node)
-    spin = threading.Thread(target=executor.spin, daemon=True)
+    stop_spin = threading.Event()
+
+    def spin_loop():
+        while not stop_spin.is_set():
+            executor.spin_once(timeout_sec=0.1)
+    spin = threading.Thread(target=spin_loop, daemon=True)
     spin.start()
     with tempfile.TemporaryDirectory(prefix="arena_bench_graph_") as tmp:
         env = dict(os.environ, ROS_LOG_DIR=str(Path(tmp) / "ros_log"))
@@ -125,8 +131,9 @@ def graph_run(args, domain_id: int, record: bool = False) -> tuple[float, dict[s
             except subprocess.TimeoutExpired:
                 proc.kill()
                 _, err = proc.communicate()
-            executor.shutdown()
+            stop_spin.set()
             spin.join(timeout=5)
+            executor.shutdown()
             node.destroy_node()
             rclpy.try_shutdown(context=ctx)
         size = _bag_size_per_sim_minute(Path(tmp) / "out") if record and finished else float("nan")
