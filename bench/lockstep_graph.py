@@ -84,7 +84,7 @@ def graph_run(args, domain_id: int, record: bool = False) -> tuple[float, dict[s
     sim minute or NaN)."""
     import rclpy
     from rclpy.context import Context
-    from arena_sim import codec
+
     from arena_sim.node_toolkit import make_executor, step_subscription
 
     ctx = Context()
