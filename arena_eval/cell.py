@@ -34,7 +34,7 @@ class CellSpec:
     cell_index: int = 0
     scenario: str | None = None  # explicit scenario YAML (wins over obstacles/speed's shipped one)
     waypoint_mode: str | None = None  # None: as in params/waypoint.yaml
-    wire: str = "bytes"  # the round trips of arena_eval.episode.WIRES: "bytes", "values" or "none"
+    wire: str = "bytes"  # the round trips, one of arena_eval.episode.WIRES
     planner_params: tuple[tuple[str, object], ...] = ()  # overrides of params/<planner>.yaml, e.g. model_path
     global_planner_params: tuple[tuple[str, object], ...] = ()  # overrides of params/global_planner.yaml
     waypoint_params: tuple[tuple[str, object], ...] = ()  # overrides of params/waypoint.yaml

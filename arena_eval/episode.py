@@ -58,8 +58,10 @@ class _NoCodec:
 # How the loop passes values between its cores (module docstring, steps 1-4):
 # "bytes": through the serialized messages the nodes exchange (arena_sim.cdr), for comparisons
 #   with ROS mode; "values": the same roundings computed directly (arena_sim.wire_values, tested
-#   to give the same rows), for sweeps; "none": unrounded (tests of the cores alone).
-WIRES = ("bytes", "values", "none")
+#   to give the same rows), for sweeps; "messages": through rclpy's message objects
+#   (arena_sim.codec, the reference the others equal bit for bit); "none": unrounded (tests of the
+#   cores alone).
+WIRES = ("bytes", "values", "messages", "none")
 
 
 def _wire(mode: str):
@@ -68,9 +70,9 @@ def _wire(mode: str):
     if mode == "values":
         from arena_sim import wire_values
         return wire_values
-    if mode == "bytes":
-        from arena_sim import cdr  # imports rclpy's message types: only when asked for
-        return cdr
+    if mode in ("bytes", "messages"):  # both import rclpy's message types: only when asked for
+        from arena_sim import cdr, codec
+        return cdr if mode == "bytes" else codec
     raise ValueError(f"wire '{mode}' must be one of {', '.join(WIRES)}")
 
 

@@ -3,14 +3,17 @@
     .venv/bin/python bench/grid_cost.py [--planners dwa,mpc,teb,drl] [--episodes 2] [--seed 9]
 
 Runs a fixed sample of headless episodes per planner (``arena_eval.cell.CellRunner``, round
-trips on, as the suites run them: ``--wire values``; ``bytes`` as ``arena_eval.run`` does): both maps, a low cell (5 obstacles, 0.1 m/s) and a high
+trips on, as the suites run them: ``--wire values``; ``bytes`` is what ``arena_eval.run`` does):
+both maps, a low cell (5 obstacles, 0.1 m/s) and a high
 one (20 obstacles, 0.3 m/s). Every part of the loop is timed by wrapping its call: the local
 planner's compute, the simulator's step, the waypoint generator (needs_plan + update), A*; the
 rest (codec round trips, events, metrics, the loop) is the episode's wall time minus those.
 Prints, per planner, ms per control step by part and seconds per episode, then projects the
 wall hours of the paper's grid (2 maps x 9 cells x 100 episodes per planner) at ``--jobs 2``
 from the mean episode time of the sample (the sample's cells stand for the grid's; the real
-chunks' times are in README). Last lines: ``RESULT loop_overhead_ms=<n> ms`` (everything but
+chunks' times are in README). ``--baseline-wire messages`` also runs each planner's sample with the
+round trips through rclpy's message objects (the loop before arena_sim.cdr) in the same process,
+for the ratio of the loop overheads. Last lines: ``RESULT loop_overhead_ms=<n> ms`` (everything but
 the planner, mean over planners) and ``RESULT grid_hours=<n> h`` (all planners sampled).
 """
 from __future__ import annotations
@@ -78,25 +81,37 @@ def main() -> int:
     ap.add_argument("--planners", default="dwa,mpc,teb,drl")
     ap.add_argument("--episodes", type=int, default=2, help="timed episodes per sample cell (default 2)")
     ap.add_argument("--seed", type=int, default=9, help="suite seed of the sample (default 9)")
-    ap.add_argument("--wire", default="values", choices=("values", "bytes"),
+    ap.add_argument("--wire", default="values", choices=("values", "bytes", "messages"),
                     help="the loop's round trips (default values, as arena_eval.suite runs)")
+    ap.add_argument("--baseline-wire", choices=("values", "bytes", "messages"),
+                    help="also run every planner's sample with these round trips, in turn in this process, "
+                         "and print the ratio of the loop overheads")
     args = ap.parse_args()
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
     print("| planner | planner ms/step | simulator | waypoint | A* | rest (codec, events, loop) | total ms/step "
           "| steps/episode | s/episode | grid hours at --jobs 2 |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-    hours, overhead = 0.0, []
+    hours, overhead, baseline = 0.0, [], []
     for planner in planners:
         m = measure(planner, args.episodes, args.seed, args.wire)
         h = m["episode_s"] * GRID_EPISODES_PER_PLANNER / JOBS / 3600.0
         hours += h
         ms = m["ms"]
         overhead.append(m["total_ms"] - ms["planner"])
+        if args.baseline_wire:
+            b = measure(planner, args.episodes, args.seed, args.baseline_wire)
+            base = b["total_ms"] - b["ms"]["planner"]
+            baseline.append(base)
+            print(f"{planner}: loop overhead {overhead[-1]:.3f} ms ({args.wire}) against {base:.3f} ms "
+                  f"({args.baseline_wire}, same process): {overhead[-1] / base:.2f}x", flush=True)
         print(f"| {planner} | {ms['planner']:.2f} | {ms['simulator']:.2f} | {ms['waypoint']:.2f} | {ms['astar']:.2f} "
               f"| {ms['rest']:.2f} | {m['total_ms']:.2f} | {m['steps_per_episode']:.0f} | {m['episode_s']:.1f} "
               f"| {h:.2f} |", flush=True)
     print(f"projected grid ({', '.join(planners)}; {GRID_EPISODES_PER_PLANNER} episodes each, --jobs {JOBS}): "
           f"{hours:.1f} h")
+    if baseline:
+        print(f"loop overhead {args.wire} / {args.baseline_wire} (mean over planners, same process): "
+              f"{statistics.mean(overhead) / statistics.mean(baseline):.2f}")
     print(f"RESULT loop_overhead_ms={statistics.mean(overhead):.2f} ms")
     print(f"RESULT grid_hours={hours:.1f} h")
     return 0

@@ -76,12 +76,12 @@ def test_every_round_trip_rejects_what_the_message_round_trip_rejects(bad):
 
 
 @pytest.mark.parametrize("planner, map_", [("dwa", "office"), ("cadrl", "empty")])  # cadrl: /obstacles too
-def test_bytes_and_values_give_the_same_episode_rows(planner, map_):
+def test_bytes_values_and_messages_give_the_same_episode_rows(planner, map_):
     rows = {}
-    for wire in ("bytes", "values"):
+    for wire in ("bytes", "values", "messages"):
         runner = CellRunner(CellSpec(planner, map_, 10, 0.3, seed=11, cell_index=4, wire=wire))
         rows[wire] = [runner.run(k) for k in range(2)]
-    for a, b in zip(rows["bytes"], rows["values"]):
+    for a, b in [*zip(rows["bytes"], rows["values"]), *zip(rows["bytes"], rows["messages"])]:
         for f in dataclasses.fields(a):
             x, y = getattr(a, f.name), getattr(b, f.name)
             if isinstance(x, np.ndarray):
@@ -92,5 +92,5 @@ def test_bytes_and_values_give_the_same_episode_rows(planner, map_):
 
 
 def test_an_unknown_wire_is_a_clear_error():
-    with pytest.raises(ConfigError, match="wire 'fast' must be one of bytes, values, none"):
+    with pytest.raises(ConfigError, match="wire 'fast' must be one of bytes, values, messages, none"):
         CellRunner(CellSpec("dwa", "empty", 5, 0.1, seed=1, wire="fast"))
