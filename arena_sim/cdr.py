@@ -16,15 +16,13 @@ string is a uint32 length (with the NUL), its bytes and a NUL; a sequence is a u
 its elements. Padding is written as zeros (rmw leaves it unset).
 
 Readers return what the codec's decoders return for the same message and raise the same
-``MessageError`` for a malformed one (they hand a light stand-in of the message to those
-decoders); bytes they do not read themselves (big-endian) go through rclpy.
+``MessageError`` for a malformed one (they hand the fields to the codec's ``*_from_fields``,
+which those decoders use too); bytes they do not read themselves (big-endian) go through rclpy.
 """
 from __future__ import annotations
 
 import math
 import struct
-from types import SimpleNamespace
-
 import numpy as np
 
 from arena_sim import codec
@@ -60,8 +58,7 @@ class _Writer:
         self.buf += data
 
     def header(self, stamp: int, frame_id: str) -> None:
-        t = codec.stamp_to_time(stamp)
-        self.put(_TIME.pack(t.sec, t.nanosec), 4)
+        self.put(_TIME.pack(*codec.stamp_parts(stamp)), 4)
         self.put(_string(frame_id), 4)
 
 
@@ -80,20 +77,24 @@ class _Reader:
         self.pos = p + fmt.size
         return fmt.unpack_from(self.buf, p)
 
-    def string(self) -> str:
+    def string(self, decode: bool = True) -> str | None:
+        """A string's text; with ``decode`` False it is only checked and skipped."""
         (n,) = self.take(_U32, 4)
         if n < 1 or self.pos + n > len(self.buf) or self.buf[self.pos + n - 1] != 0:
             raise codec.MessageError(f"{self.what}: malformed CDR string")
-        try:
-            text = bytes(self.buf[self.pos:self.pos + n - 1]).decode()
-        except UnicodeDecodeError:
-            raise codec.MessageError(f"{self.what}: frame_id is not UTF-8") from None
+        text = None
+        if decode:
+            try:
+                text = bytes(self.buf[self.pos:self.pos + n - 1]).decode()
+            except UnicodeDecodeError:
+                raise codec.MessageError(f"{self.what}: frame_id is not UTF-8") from None
         self.pos += n
         return text
 
-    def header(self) -> SimpleNamespace:
+    def header(self, decode: bool = True) -> tuple[int, int, str | None]:
+        """(sec, nanosec, frame_id) of a std_msgs/Header."""
         sec, nanosec = self.take(_TIME, 4)
-        return SimpleNamespace(stamp=SimpleNamespace(sec=sec, nanosec=nanosec), frame_id=self.string())
+        return sec, nanosec, self.string(decode)
 
     def count(self, item_bytes: int) -> int:
         """A sequence's length, checked against the bytes left (``item_bytes`` per item at least)."""
@@ -122,15 +123,6 @@ def _via_rclpy(data, msg_type):
         raise codec.MessageError(f"{msg_type.__name__}: cannot deserialize: {e}") from None
 
 
-def _vec(values) -> SimpleNamespace:
-    return SimpleNamespace(x=values[0], y=values[1], z=values[2])
-
-
-def _pose(values) -> SimpleNamespace:
-    return SimpleNamespace(position=_vec(values[:3]),
-                           orientation=SimpleNamespace(x=values[3], y=values[4], z=values[5], w=values[6]))
-
-
 # --- nav_msgs/Path ----------------------------------------------------------------------
 def path_bytes(path: np.ndarray, stamp: int, frame_id: str = codec.MAP_FRAME) -> bytes:
     """What ``serialize_message(codec.encode_path(path, stamp, frame_id))`` carries (padding zeroed).
@@ -139,8 +131,7 @@ def path_bytes(path: np.ndarray, stamp: int, frame_id: str = codec.MAP_FRAME) ->
     with the same arithmetic).
     """
     pts, qz, qw = codec.path_orientations(path)
-    t = codec.stamp_to_time(stamp)
-    header = _TIME.pack(t.sec, t.nanosec) + _string(frame_id)
+    header = _TIME.pack(*codec.stamp_parts(stamp)) + _string(frame_id)
     n = len(pts)
     w = _Writer()
     w.put(header, 4)
@@ -166,21 +157,24 @@ def path_from_bytes(data, what: str = "Path") -> tuple[np.ndarray, int]:
     r = _reader(data, what)
     if r is None:
         return codec.decode_path(_via_rclpy(data, codec.TOPICS["/plan"].msg_type))
-    header = r.header()
+    sec, nanosec, frame_id = r.header()
     n = r.count(8 + 5 + _POSE_BYTES)  # a pose: its stamp, a string (4 + at least 1), the floats
     pts = np.empty((n, 2))
     k = 0
     while k < n:
-        record = _shared_record(r, n - k) if k else 0
+        record = _shared_record(r, n - k) if k and n - k >= _VECTORIZED_FROM else 0
         if record:  # the remaining poses share one layout: read their x, y at once
             rows = np.frombuffer(r.buf, dtype=np.uint8, count=(n - k) * record, offset=r.pos).reshape(n - k, record)
             pts[k:] = np.ascontiguousarray(rows[:, record - _POSE_BYTES:record - _POSE_BYTES + 16]).view("<f8")
             r.pos += (n - k) * record
             break
-        r.header()
+        r.header(decode=False)  # a pose's own stamp and frame: unused, as in codec.decode_path
         pts[k] = r.take(_F64x7, 8)[:2]
         k += 1
-    return codec.path_points(SimpleNamespace(header=header), pts, what)
+    return codec.path_from_fields(what, frame_id, pts, sec, nanosec)
+
+
+_VECTORIZED_FROM = 8  # poses left: below this a loop is cheaper than numpy's set-up
 
 
 def _shared_record(r: _Reader, count: int) -> int:
@@ -218,17 +212,14 @@ def odom_from_bytes(data) -> tuple[np.ndarray, np.ndarray, int]:
     r = _reader(data, "Odometry")
     if r is None:
         return codec.decode_odom(_via_rclpy(data, codec.TOPICS["/odom"].msg_type))
-    header = r.header()
-    r.string()  # child_frame_id
-    pose = r.take(_F64x7, 8)
+    sec, nanosec, frame_id = r.header()
+    r.string(decode=False)  # child_frame_id
+    x, y, _z, qx, qy, qz, qw = r.take(_F64x7, 8)
     r.pos += 36 * 8  # covariance
-    twist = r.take(_F64x6, 8)
+    v, _vy, _vz, _wx, _wy, w = r.take(_F64x6, 8)
     if r.pos + 36 * 8 > len(r.buf):
         raise codec.MessageError("Odometry: truncated CDR data")
-    msg = SimpleNamespace(header=header, pose=SimpleNamespace(pose=_pose(pose)),
-                          twist=SimpleNamespace(twist=SimpleNamespace(linear=_vec(twist[:3]),
-                                                                      angular=_vec(twist[3:]))))
-    return codec.decode_odom(msg)
+    return codec.odom_from_fields(frame_id, x, y, qx, qy, qz, qw, v, w, sec, nanosec)
 
 
 # --- sensor_msgs/LaserScan --------------------------------------------------------------
@@ -250,15 +241,13 @@ def scan_from_bytes(data) -> codec.Scan:
     r = _reader(data, "LaserScan")
     if r is None:
         return codec.decode_scan(_via_rclpy(data, codec.TOPICS["/scan"].msg_type))
-    header = r.header()
-    angle_min, angle_max, angle_increment, time_increment, scan_time, range_min, range_max = r.take(_F32x7, 4)
+    sec, nanosec, frame_id = r.header()
+    angle_min, _angle_max, angle_increment, _time_increment, _scan_time, range_min, range_max = r.take(_F32x7, 4)
     n = r.count(4)
     ranges = np.frombuffer(r.buf, dtype="<f4", count=n, offset=r.pos)
     r.pos += 4 * n
     r.count(4)  # intensities: not used, but a truncated message is malformed
-    msg = SimpleNamespace(header=header, angle_min=angle_min, angle_increment=angle_increment,
-                          range_min=range_min, range_max=range_max, ranges=ranges)
-    return codec.decode_scan(msg)
+    return codec.scan_from_fields(frame_id, ranges, angle_min, angle_increment, range_min, range_max, sec, nanosec)
 
 
 # --- geometry_msgs/PoseStamped (/subgoal, /goal_pose) -----------------------------------
@@ -276,8 +265,9 @@ def pose_from_bytes(data, what: str = "PoseStamped") -> tuple[np.ndarray, int]:
     r = _reader(data, what)
     if r is None:
         return codec.decode_pose(_via_rclpy(data, codec.TOPICS["/subgoal"].msg_type), what)
-    header = r.header()
-    return codec.decode_pose(SimpleNamespace(header=header, pose=_pose(r.take(_F64x7, 8))), what)
+    sec, nanosec, frame_id = r.header()
+    x, y, _z, qx, qy, qz, qw = r.take(_F64x7, 8)
+    return codec.pose_from_fields(what, frame_id, x, y, qx, qy, qz, qw, sec, nanosec)
 
 
 # --- geometry_msgs/TwistStamped (/cmd_vel) ----------------------------------------------
@@ -294,10 +284,15 @@ def command_from_bytes(data) -> tuple[float, float, int]:
     r = _reader(data, "cmd_vel")
     if r is None:
         return codec.decode_command(_via_rclpy(data, codec.TOPICS["/cmd_vel"].msg_type))
-    header = r.header()
-    t = r.take(_F64x6, 8)
-    return codec.decode_command(SimpleNamespace(header=header, twist=SimpleNamespace(linear=_vec(t[:3]),
-                                                                                      angular=_vec(t[3:]))))
+    sec, nanosec, _frame_id = r.header(decode=False)  # any frame: codec.decode_command checks none
+    v, _vy, _vz, _wx, _wy, w = r.take(_F64x6, 8)
+    return codec.command_from_fields(v, w, sec, nanosec)
+
+
+# --- rosgraph_msgs/Clock ----------------------------------------------------------------
+def clock_bytes(stamp: int) -> bytes:
+    """What ``serialize_message(codec.encode_clock(stamp))`` carries."""
+    return ENCAPSULATION_LE + _TIME.pack(*codec.stamp_parts(stamp))
 
 
 def stamp_of(data, what: str) -> int:
@@ -305,8 +300,7 @@ def stamp_of(data, what: str) -> int:
     r = _reader(data, what)
     if r is None:
         raise codec.MessageError(f"{what}: only little-endian CDR is read here")
-    sec, nanosec = r.take(_TIME, 4)
-    return codec.time_to_stamp(SimpleNamespace(sec=sec, nanosec=nanosec))
+    return codec.stamp_ns(*r.take(_TIME, 4))
 
 
 # --- headless mode: the observation, plans and command through the same bytes ----------

@@ -94,19 +94,30 @@ def qos_for(topic: str) -> QoSProfile:
 # --- time and angles -------------------------------------------------------------------
 def stamp_to_time(stamp: int) -> Time:
     """Integer nanoseconds -> builtin_interfaces/Time. Raises MessageError if negative or too large."""
+    sec, nanosec = stamp_parts(stamp)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def stamp_parts(stamp: int) -> tuple[int, int]:
+    """Integer nanoseconds -> (sec, nanosec) of a builtin_interfaces/Time (checked as stamp_to_time)."""
     if isinstance(stamp, (bool, float)) or not isinstance(stamp, (int, np.integer)):
         raise MessageError(f"stamp {stamp!r} must be integer nanoseconds")
     stamp = int(stamp)
     if stamp < 0 or stamp // _NS > _INT32_MAX:
         raise MessageError(f"stamp {stamp} ns outside [0, 2^31 s)")
-    return Time(sec=stamp // _NS, nanosec=stamp % _NS)
+    return stamp // _NS, stamp % _NS
 
 
 def time_to_stamp(t: Time) -> int:
     """builtin_interfaces/Time -> integer nanoseconds."""
-    if t.sec < 0:
-        raise MessageError(f"stamp sec={t.sec} is negative")
-    return int(t.sec) * _NS + int(t.nanosec)
+    return stamp_ns(t.sec, t.nanosec)
+
+
+def stamp_ns(sec: int, nanosec: int) -> int:
+    """A Time's (sec, nanosec) -> integer nanoseconds; MessageError if sec is negative."""
+    if sec < 0:
+        raise MessageError(f"stamp sec={sec} is negative")
+    return int(sec) * _NS + int(nanosec)
 
 
 def yaw_to_quaternion(yaw: float) -> Quaternion:
@@ -173,10 +184,16 @@ def pose_values(pose: Iterable[float]) -> tuple[float, float, float]:
 
 def decode_pose(msg: PoseStamped, what: str = "PoseStamped") -> tuple[np.ndarray, int]:
     """PoseStamped in ``map`` -> ((x, y, theta), stamp)."""
-    _check_frame(what, msg.header.frame_id, (MAP_FRAME,))
-    x, y = msg.pose.position.x, msg.pose.position.y
+    p, q, t = msg.pose.position, msg.pose.orientation, msg.header.stamp
+    return pose_from_fields(what, msg.header.frame_id, p.x, p.y, q.x, q.y, q.z, q.w, t.sec, t.nanosec)
+
+
+def pose_from_fields(what: str, frame_id: str, x: float, y: float, qx: float, qy: float, qz: float, qw: float,
+                     sec: int, nanosec: int) -> tuple[np.ndarray, int]:
+    """decode_pose of a PoseStamped with these fields (position z unused)."""
+    _check_frame(what, frame_id, (MAP_FRAME,))
     _finite(what, "position", x, y)
-    return np.array([x, y, quaternion_to_yaw(msg.pose.orientation)]), time_to_stamp(msg.header.stamp)
+    return np.array([x, y, yaw_of(qx, qy, qz, qw)]), stamp_ns(sec, nanosec)
 
 
 def encode_goal(goal: Iterable[float], stamp: int) -> PoseStamped:
@@ -244,15 +261,17 @@ def encode_path(path: np.ndarray, stamp: int, frame_id: str = MAP_FRAME) -> Path
 def decode_path(msg: Path) -> tuple[np.ndarray, int]:
     """nav_msgs/Path in ``map`` -> ((N, 2) points, stamp)."""
     pts = np.array([(p.pose.position.x, p.pose.position.y) for p in msg.poses], dtype=float).reshape(-1, 2)
-    return path_points(msg, pts)
+    t = msg.header.stamp
+    return path_from_fields("Path", msg.header.frame_id, pts, t.sec, t.nanosec)
 
 
-def path_points(msg, pts: np.ndarray, what: str = "Path") -> tuple[np.ndarray, int]:
-    """A received path's points, checked (frame ``map``, finite), and its stamp."""
-    _check_frame(what, msg.header.frame_id, (MAP_FRAME,))
+def path_from_fields(what: str, frame_id: str, pts: np.ndarray, sec: int, nanosec: int) -> tuple[np.ndarray, int]:
+    """decode_path of a Path with this frame and stamp whose poses hold ``pts``: checked (frame
+    ``map``, finite)."""
+    _check_frame(what, frame_id, (MAP_FRAME,))
     if not np.isfinite(pts).all():
         raise MessageError(f"{what}: non-finite point")
-    return pts, time_to_stamp(msg.header.stamp)
+    return pts, stamp_ns(sec, nanosec)
 
 
 # --- commands: /cmd_vel ----------------------------------------------------------------
@@ -268,9 +287,14 @@ def encode_command(v: float, w: float, stamp: int) -> TwistStamped:
 
 def decode_command(msg: TwistStamped) -> tuple[float, float, int]:
     """TwistStamped -> (v, w, stamp). Only linear.x and angular.z matter (diff drive)."""
-    v, w = msg.twist.linear.x, msg.twist.angular.z
+    t = msg.header.stamp
+    return command_from_fields(msg.twist.linear.x, msg.twist.angular.z, t.sec, t.nanosec)
+
+
+def command_from_fields(v: float, w: float, sec: int, nanosec: int) -> tuple[float, float, int]:
+    """decode_command of a TwistStamped with linear.x = v, angular.z = w and this stamp."""
     _finite("cmd_vel", "command (v, w)", v, w)
-    return float(v), float(w), time_to_stamp(msg.header.stamp)
+    return float(v), float(w), stamp_ns(sec, nanosec)
 
 
 # --- robot state: /odom and /scan ------------------------------------------------------
@@ -295,13 +319,18 @@ def encode_odom(obs: Observation, out: Odometry | None = None) -> Odometry:
 
 def decode_odom(msg: Odometry) -> tuple[np.ndarray, np.ndarray, int]:
     """Odometry -> (pose (x, y, theta), velocity (v, w), stamp)."""
-    _check_frame("Odometry", msg.header.frame_id, (MAP_FRAME,))
-    p = msg.pose.pose.position
-    _finite("Odometry", "position", p.x, p.y)
-    v, w = msg.twist.twist.linear.x, msg.twist.twist.angular.z
+    p, q, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.header.stamp
+    return odom_from_fields(msg.header.frame_id, p.x, p.y, q.x, q.y, q.z, q.w, msg.twist.twist.linear.x,
+                            msg.twist.twist.angular.z, t.sec, t.nanosec)
+
+
+def odom_from_fields(frame_id: str, x: float, y: float, qx: float, qy: float, qz: float, qw: float, v: float,
+                     w: float, sec: int, nanosec: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """decode_odom of an Odometry with these fields (the rest unused)."""
+    _check_frame("Odometry", frame_id, (MAP_FRAME,))
+    _finite("Odometry", "position", x, y)
     _finite("Odometry", "velocity", v, w)
-    pose = np.array([p.x, p.y, quaternion_to_yaw(msg.pose.pose.orientation)])
-    return pose, np.array([v, w]), time_to_stamp(msg.header.stamp)
+    return np.array([x, y, yaw_of(qx, qy, qz, qw)]), np.array([v, w]), stamp_ns(sec, nanosec)
 
 
 @dataclass(frozen=True)
@@ -336,15 +365,23 @@ def encode_scan(obs: Observation, scan_time: float = 0.0, out: LaserScan | None 
 
 def decode_scan(msg: LaserScan) -> Scan:
     """LaserScan -> Scan (ranges copied as float32)."""
-    _check_frame("LaserScan", msg.header.frame_id, (SCAN_FRAME, BASE_FRAME))
-    ranges = np.frombuffer(msg.ranges, dtype=np.float32).copy() if len(msg.ranges) else np.zeros(0, np.float32)
+    t = msg.header.stamp
+    return scan_from_fields(msg.header.frame_id, msg.ranges, msg.angle_min, msg.angle_increment, msg.range_min,
+                            msg.range_max, t.sec, t.nanosec)
+
+
+def scan_from_fields(frame_id: str, ranges, angle_min: float, angle_increment: float, range_min: float,
+                     range_max: float, sec: int, nanosec: int) -> Scan:
+    """decode_scan of a LaserScan with these fields; ``ranges`` any float32 buffer (copied)."""
+    _check_frame("LaserScan", frame_id, (SCAN_FRAME, BASE_FRAME))
+    ranges = np.frombuffer(ranges, dtype=np.float32).copy() if len(ranges) else np.zeros(0, np.float32)
     if ranges.size == 0:
         raise MessageError("LaserScan: no ranges")
-    _finite("LaserScan", "angle_min/angle_increment/range_max", msg.angle_min, msg.angle_increment, msg.range_max)
-    if msg.angle_increment == 0.0 or not msg.range_max > 0.0:
-        raise MessageError(f"LaserScan: angle_increment {msg.angle_increment} and range_max {msg.range_max} must be > 0")
-    return Scan(time_to_stamp(msg.header.stamp), ranges, float(msg.angle_min), float(msg.angle_increment),
-                float(msg.range_min), float(msg.range_max))
+    _finite("LaserScan", "angle_min/angle_increment/range_max", angle_min, angle_increment, range_max)
+    if angle_increment == 0.0 or not range_max > 0.0:
+        raise MessageError(f"LaserScan: angle_increment {angle_increment} and range_max {range_max} must be > 0")
+    return Scan(stamp_ns(sec, nanosec), ranges, float(angle_min), float(angle_increment),
+                float(range_min), float(range_max))
 
 
 # --- ground-truth obstacles: /obstacles ------------------------------------------------

@@ -159,10 +159,10 @@ class SimulatorNode(Node):
                                 "/goal_pose", "/arena/events")}
         self._step_pubs = [self._pubs[t] for t in STEP_TOPICS]
         dt = self.robot.control_dt
-        # /odom and /scan go out as serialized bytes, /cmd_vel comes in as bytes (arena_sim.cdr:
+        # /odom, /scan and /clock go out as serialized bytes, /cmd_vel comes in as bytes (arena_sim.cdr:
         # no rclpy message objects to build per step).
         self._encoders = [cdr.odom_bytes, lambda o: cdr.scan_bytes(o, dt),
-                          lambda o: codec.encode_clock(o.stamp), lambda o: codec.encode_obstacles(o.obstacles, o.stamp)]
+                          lambda o: cdr.clock_bytes(o.stamp), lambda o: codec.encode_obstacles(o.obstacles, o.stamp)]
         self._cmd_sub = self.create_subscription(codec.TOPICS["/cmd_vel"].msg_type, "/cmd_vel", self._on_cmd,
                                                  codec.qos_for("/cmd_vel"), raw=True)
         self._reset_clients = {name: self.create_client(Trigger, name) for name in cfg.reset_services}

@@ -159,6 +159,16 @@ def test_other_encapsulations_go_through_rclpy():
         cdr.command_from_bytes(big_endian[:20])
 
 
+def test_clock_bytes_are_the_serialized_clock():
+    from rosgraph_msgs.msg import Clock
+    for stamp in (0, 1, 1_500_000_007, 2**31 * 10**9 - 1):
+        data = cdr.clock_bytes(stamp)
+        assert deserialize_message(data, Clock) == codec.encode_clock(stamp)
+        assert cdr.stamp_of(data, "clock") == stamp
+    with pytest.raises(MessageError):
+        cdr.clock_bytes(-1)
+
+
 def test_stamp_of_reads_the_header_stamp():
     assert cdr.stamp_of(cdr.scan_bytes(random_obs(np.random.default_rng(1))), "LaserScan") > 0
     assert cdr.stamp_of(cdr.command_bytes(0.0, 0.0, 1_500_000_007), "cmd_vel") == 1_500_000_007
