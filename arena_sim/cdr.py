@@ -160,17 +160,17 @@ def path_from_bytes(data, what: str = "Path") -> tuple[np.ndarray, int]:
     sec, nanosec, frame_id = r.header()
     n = r.count(8 + 5 + _POSE_BYTES)  # a pose: its stamp, a string (4 + at least 1), the floats
     pts = np.empty((n, 2))
-    k = 0
-    while k < n:
-        record = _shared_record(r, n - k) if k and n - k >= _VECTORIZED_FROM else 0
-        if record:  # the remaining poses share one layout: read their x, y at once
-            rows = np.frombuffer(r.buf, dtype=np.uint8, count=(n - k) * record, offset=r.pos).reshape(n - k, record)
-            pts[k:] = np.ascontiguousarray(rows[:, record - _POSE_BYTES:record - _POSE_BYTES + 16]).view("<f8")
-            r.pos += (n - k) * record
-            break
+    for k in range(n):
+        if k == 1 and n - k >= _VECTORIZED_FROM:
+            record = _shared_record(r, n - k)
+            if record:  # the poses after the first share one layout: read their x, y at once
+                rows = np.frombuffer(r.buf, dtype=np.uint8, count=(n - k) * record, offset=r.pos)
+                rows = rows.reshape(n - k, record)[:, record - _POSE_BYTES:record - _POSE_BYTES + 16]
+                pts[k:] = np.ascontiguousarray(rows).view("<f8")
+                r.pos += (n - k) * record
+                break
         r.header(decode=False)  # a pose's own stamp and frame: unused, as in codec.decode_path
         pts[k] = r.take(_F64x7, 8)[:2]
-        k += 1
     return codec.path_from_fields(what, frame_id, pts, sec, nanosec)
 
 

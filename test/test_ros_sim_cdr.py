@@ -66,6 +66,13 @@ def test_path_reader_takes_poses_of_any_frame_ids():
     for ps in poses[1:]:
         ps.header.frame_id = "base"
     assert_same(cdr.path_from_bytes(serialize_message(msg)), codec.decode_path(msg))
+    # a long path (read at once when its poses share a layout) with one odd pose in the middle
+    long = codec.encode_path(np.arange(40.0).reshape(20, 2), 5)
+    odd = PoseStamped(header=long.poses[9].header, pose=long.poses[9].pose)
+    odd.header = type(odd.header)(frame_id="a_longer_frame", stamp=odd.header.stamp)
+    long.poses = [*long.poses[:9], odd, *long.poses[10:]]
+    for m in (long, codec.encode_path(np.arange(40.0).reshape(20, 2), 5)):
+        assert_same(cdr.path_from_bytes(serialize_message(m)), codec.decode_path(m))
 
 
 def test_odom_scan_pose_and_command_bytes_match_rclpy_both_ways():
