@@ -20,7 +20,7 @@ import sys
 from pathlib import Path
 
 from arena_eval import cli
-from arena_sim.errors import ArenaError, ConfigError
+from arena_sim.errors import ArenaError, ConfigError, is_interrupt
 
 COLUMNS = ("model", "map", "obstacles", "speed", "seed", "cell_index", "episodes", "success_pct", "goals",
            "timeouts", "collisions", "time_s")
@@ -136,7 +136,9 @@ def main(argv: list[str] | None = None) -> int:
             bar.close()
     except ArenaError as e:
         return cli.fail(str(e))
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, SystemError) as e:  # SystemError: a Ctrl-C inside a compiled call
+        if not is_interrupt(e):
+            raise
         print(f"\ninterrupted: finished rows are in {args.out}; rerun the same command to continue", file=sys.stderr)
         return cli.EXIT_INTERRUPTED
     asked = {run_key(m, s) for m in args.models for s in seeds}

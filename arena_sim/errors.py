@@ -32,3 +32,19 @@ def one_line(text: object) -> str:
     lines = (ln.strip() for ln in str(text).splitlines())
     joined = " ".join(ln for ln in lines if ln)
     return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in joined)
+
+
+def is_interrupt(error: BaseException) -> bool:
+    """Whether ``error`` is a Ctrl-C: a KeyboardInterrupt, or an error raised because of one.
+
+    A KeyboardInterrupt that lands inside a call of a numba-compiled function comes out as a
+    ``SystemError`` ("... returned a result with an exception set") caused by it; entry points
+    treat that as the Ctrl-C it is (finished results kept, exit 130), never as a crash.
+    """
+    seen: set[int] = set()
+    while error is not None and id(error) not in seen:
+        if isinstance(error, KeyboardInterrupt):
+            return True
+        seen.add(id(error))
+        error = error.__cause__ or error.__context__
+    return False

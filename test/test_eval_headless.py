@@ -92,6 +92,41 @@ def test_ctrl_c_keeps_finished_episodes_and_exits_130(cell, tmp_path):
     assert 1 <= len(read_episodes(csv_path)) < 20
 
 
+def _ctrl_c_inside_a_compiled_call():
+    """What numba's dispatcher raises when a Ctrl-C lands inside a compiled call."""
+    try:
+        raise KeyboardInterrupt
+    except KeyboardInterrupt as interrupt:
+        raise SystemError("CPUDispatcher(<function f>) returned a result with an exception set") from interrupt
+
+
+def test_a_ctrl_c_inside_a_compiled_call_ends_the_run_as_a_ctrl_c(cell, tmp_path, monkeypatch, capsys):
+    from arena_eval.cell import CellRunner
+    from arena_sim.errors import is_interrupt
+    real_run = CellRunner.run
+
+    def run_then_interrupted(self, episode, recording=None):
+        if episode == 2:
+            _ctrl_c_inside_a_compiled_call()
+        return real_run(self, episode, recording)
+    monkeypatch.setattr(CellRunner, "run", run_then_interrupted)
+    assert run.main(cell + ["--episodes", "5", "--out", str(tmp_path)]) == 130
+    err = capsys.readouterr().err
+    assert "--resume" in err and "Traceback" not in err
+    assert len(read_episodes(tmp_path / "episodes.csv")) == 2
+    assert not is_interrupt(SystemError("a bug")) and not is_interrupt(ValueError())  # others stay errors
+
+
+def test_a_system_error_of_another_cause_is_not_taken_for_a_ctrl_c(cell, tmp_path, monkeypatch):
+    from arena_eval.cell import CellRunner
+
+    def broken(self, episode, recording=None):
+        raise SystemError("a bug in a compiled call")
+    monkeypatch.setattr(CellRunner, "run", broken)
+    with pytest.raises(SystemError, match="a bug"):
+        run.main(cell + ["--episodes", "2", "--out", str(tmp_path)])
+
+
 def two_cell_suite(tmp_path, episodes: int):
     """A suite file of DWA on empty with one obstacle at 0.1 and 0.2 m/s, seed 5."""
     f = tmp_path / "suite.yaml"

@@ -38,7 +38,7 @@ from arena_planners.drl.ppo import PPO, PPOParams
 from arena_planners.drl.reward import RewardParams
 from arena_planners.training.curriculum import Curriculum, CurriculumParams
 from arena_planners.training.worlds import WorldParams
-from arena_sim.errors import ArenaError, ConfigError, one_line
+from arena_sim.errors import ArenaError, ConfigError, is_interrupt, one_line
 from arena_sim.params import PARAMS_DIR, from_mapping, param, parse_scalar, read_yaml, to_mapping
 from arena_sim.types import RobotParams
 
@@ -504,7 +504,9 @@ def main(argv=None) -> int:
     except ArenaError as e:
         print(f"error: {one_line(e)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, SystemError) as e:  # SystemError: a Ctrl-C inside a compiled call
+        if not is_interrupt(e):
+            raise
         print(f"\ninterrupted: {Path(args.out)} keeps the last checkpoint; continue with --resume --out {args.out}",
               file=sys.stderr)
         return 130
