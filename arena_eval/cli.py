@@ -7,7 +7,7 @@ import signal
 import sys
 from pathlib import Path
 
-from arena_sim.errors import ConfigError, one_line
+from arena_sim.errors import ArenaError, ConfigError, is_interrupt, one_line
 from arena_sim.scenario import DEFAULT_CELL
 
 EXIT_USAGE = 2  # bad input (ArenaError, bad arguments): one line on stderr
@@ -78,12 +78,16 @@ def stopped(error: BaseException, out_dir, writer) -> int:
 
     Closes the results ``writer`` (if one was opened: finished episodes stay on disk),
     then prints one line: an ``ArenaError``'s message (exit 2), or for Ctrl-C/SIGTERM
-    (``KeyboardInterrupt``) how many episodes were kept and that --resume continues (130).
+    (``KeyboardInterrupt``, also the ``SystemError`` a compiled call turns one into:
+    ``arena_sim.errors.is_interrupt``) how many episodes were kept and that --resume continues
+    (130). Any other error is raised again, traceback and all: a bug, not an input.
     """
     if writer is not None:
         writer.close()
-    if isinstance(error, KeyboardInterrupt):
+    if is_interrupt(error):
         return interrupted(out_dir, writer.finished if writer is not None else 0)
+    if not isinstance(error, ArenaError):
+        raise error
     return fail(str(error))
 
 

@@ -29,7 +29,7 @@ from arena_eval.cell import WAYPOINT_MODES, CellRunner, CellSpec
 from arena_eval.metrics import aggregate
 from arena_eval.results import ResultsWriter, episode_row, parse_row
 from arena_eval.tables import long_table
-from arena_sim.errors import ArenaError, ConfigError, is_interrupt
+from arena_sim.errors import ArenaError, ConfigError
 from arena_sim.params import parse_param_overrides
 from arena_sim.scenario import default_cell
 
@@ -102,12 +102,8 @@ def main(argv: list[str] | None = None) -> int:
         summaries = writer.finish() if writer is not None else aggregate(rows)
         if recording is not None:
             recording.finish(len(todo), runner.sim.stamp)
-    except (ArenaError, KeyboardInterrupt) as e:
+    except (ArenaError, KeyboardInterrupt, SystemError) as e:  # SystemError: a Ctrl-C in a compiled call
         return cli.stopped(e, args.out, writer)
-    except SystemError as e:  # a Ctrl-C inside a compiled call (arena_sim.errors.is_interrupt)
-        if not is_interrupt(e):
-            raise
-        return cli.stopped(KeyboardInterrupt(), args.out, writer)
     finally:
         if recording is not None:
             recording.close()

@@ -34,7 +34,7 @@ from arena_eval import cli
 from arena_eval.cell import WAYPOINT_MODES, CellRunner, CellSpec, run_one
 from arena_eval.results import ResultsWriter
 from arena_eval.tables import long_table
-from arena_sim.errors import ArenaError, is_interrupt
+from arena_sim.errors import ArenaError
 from arena_sim.params import load_params, param
 
 
@@ -148,12 +148,8 @@ def main(argv: list[str] | None = None) -> int:
                     pool.terminate()
                     pool.join()
         summaries = writer.finish()
-    except (ArenaError, KeyboardInterrupt) as e:
+    except (ArenaError, KeyboardInterrupt, SystemError) as e:  # SystemError: a Ctrl-C in a compiled call
         return cli.stopped(e, args.out, writer)
-    except SystemError as e:  # a Ctrl-C inside a compiled call (arena_sim.errors.is_interrupt)
-        if not is_interrupt(e):
-            raise
-        return cli.stopped(KeyboardInterrupt(), args.out, writer)
     print(long_table(summaries))
     print(f"results in {args.out}/ (episodes.csv, summary.csv, trajectories/)")
     return 0

@@ -49,7 +49,6 @@ MAX_PENDING = 64  # incomplete stamps kept (a lost message must not grow the buf
 _DECODE = {"odom": cdr.odom_from_bytes, "scan": cdr.scan_from_bytes,
            "subgoal": lambda data: cdr.pose_from_bytes(data, "subgoal"), "local_plan": cdr.path_from_bytes,
            "obstacles": codec.decode_obstacles}
-_RAW = ("odom", "scan", "subgoal", "local_plan")
 
 
 def _stamp_of(key: str, part) -> int:
@@ -101,7 +100,7 @@ class LocalPlannerNode(Node):
         if self.planner.needs_obstacles:
             topics["obstacles"] = "/obstacles"
         for key, topic in topics.items():
-            step_subscription(self, topic, lambda msg, key=key: self._on_part(key, msg), raw=key in _RAW)
+            step_subscription(self, topic, lambda msg, key=key: self._on_part(key, msg), raw=key != "obstacles")
         self.create_subscription(codec.TOPICS["/goal_pose"].msg_type, "/goal_pose", self._on_goal,
                                  codec.qos_for("/goal_pose"))
         self.create_service(Trigger, "~/reset", self._on_reset)

@@ -47,6 +47,11 @@ def _string(text: str) -> bytes:
     return _U32.pack(len(raw) + 1) + raw + b"\x00"
 
 
+def _header(stamp: int, frame_id: str) -> bytes:
+    """A std_msgs/Header: the stamp (checked as codec.stamp_to_time), then the frame."""
+    return _TIME.pack(*codec.stamp_parts(stamp)) + _string(frame_id)
+
+
 class _Writer:
     """Appends aligned fields to a CDR buffer."""
 
@@ -58,8 +63,7 @@ class _Writer:
         self.buf += data
 
     def header(self, stamp: int, frame_id: str) -> None:
-        self.put(_TIME.pack(*codec.stamp_parts(stamp)), 4)
-        self.put(_string(frame_id), 4)
+        self.put(_header(stamp, frame_id), 4)
 
 
 class _Reader:
@@ -131,7 +135,7 @@ def path_bytes(path: np.ndarray, stamp: int, frame_id: str = codec.MAP_FRAME) ->
     with the same arithmetic).
     """
     pts, qz, qw = codec.path_orientations(path)
-    header = _TIME.pack(*codec.stamp_parts(stamp)) + _string(frame_id)
+    header = _header(stamp, frame_id)
     n = len(pts)
     w = _Writer()
     w.put(header, 4)

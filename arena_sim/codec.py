@@ -3,11 +3,11 @@
 Every node converts messages here or in ``arena_sim.cdr`` (the per-step messages as serialized
 bytes, read and written with the checks of this module), and the headless runner passes its
 observations, plans and commands through round trips that equal the ``roundtrip_*`` helpers
-here (encode -> decode through the message classes) bit for bit. So both modes see the same rounding: float32 scan ranges
-and LaserScan angles, float32 obstacle states, yaw -> quaternion -> yaw, float32 map
-resolution. Encoders round float32 fields themselves, so a message holds exactly what a
-DDS hop delivers and CDR serialization changes nothing (``wire`` proves it in the tests;
-skipping it keeps the headless loop fast: a 30-pose Path takes ~0.5 ms to deserialize).
+here (encode -> decode through the message classes) bit for bit. So both modes see the same
+rounding: float32 scan ranges and LaserScan angles, float32 obstacle states, yaw -> quaternion
+-> yaw, float32 map resolution. Encoders round float32 fields themselves, so a message holds
+exactly what a DDS hop delivers and CDR serialization changes nothing (``wire`` proves it in the
+tests; skipping it keeps these round trips fast: a 30-pose Path takes ~0.5 ms to deserialize).
 
 Conventions (REP-103/105/117): SI units; poses in the ``map`` frame (perfect
 localisation, no tf); the scan in ``base_scan`` (coincident with ``base_link``); commands
@@ -298,13 +298,9 @@ def command_from_fields(v: float, w: float, sec: int, nanosec: int) -> tuple[flo
 
 
 # --- robot state: /odom and /scan ------------------------------------------------------
-def encode_odom(obs: Observation, out: Odometry | None = None) -> Odometry:
-    """Ground-truth pose in ``map`` and body velocity (v, w) in ``base_link``.
-
-    ``out``: a message from an earlier call to fill again (the simulator's hot loop; building
-    an Odometry costs more than filling one).
-    """
-    msg = out if out is not None else Odometry()
+def encode_odom(obs: Observation) -> Odometry:
+    """Ground-truth pose in ``map`` and body velocity (v, w) in ``base_link``."""
+    msg = Odometry()
     msg.header.stamp = stamp_to_time(obs.stamp)
     msg.header.frame_id = MAP_FRAME
     msg.child_frame_id = BASE_FRAME
@@ -343,12 +339,9 @@ class Scan:
     range_max: float
 
 
-def encode_scan(obs: Observation, scan_time: float = 0.0, out: LaserScan | None = None) -> LaserScan:
-    """The observation's ranges (float32, ``+inf`` = no return) -> LaserScan in ``base_scan``.
-
-    ``out``: a message from an earlier call to fill again.
-    """
-    msg = out if out is not None else LaserScan()
+def encode_scan(obs: Observation, scan_time: float = 0.0) -> LaserScan:
+    """The observation's ranges (float32, ``+inf`` = no return) -> LaserScan in ``base_scan``."""
+    msg = LaserScan()
     msg.header.stamp = stamp_to_time(obs.stamp)
     msg.header.frame_id = SCAN_FRAME
     n = int(obs.scan.size)

@@ -19,10 +19,6 @@ from arena_sim import codec
 from arena_sim.types import Observation
 
 
-def _f32(x: float) -> float:
-    return float(np.float32(x))
-
-
 def _yaw(theta: float) -> float:
     """theta as it comes back from a quaternion (codec.yaw_to_quaternion, then quaternion_to_yaw)."""
     return codec.yaw_of(0.0, 0.0, math.sin(0.5 * theta), math.cos(0.5 * theta))
@@ -46,8 +42,8 @@ def roundtrip_observation(obs: Observation) -> Observation:
     scan = np.array(obs.scan, dtype=np.float32)
     if scan.size == 0:
         raise codec.MessageError("LaserScan: no ranges")
-    angle_min, angle_increment = _f32(obs.angle_min), _f32(obs.angle_increment)
-    range_min, range_max = _f32(obs.range_min), _f32(obs.range_max)
+    angle_min, angle_increment = codec._f32(obs.angle_min), codec._f32(obs.angle_increment)
+    range_min, range_max = codec._f32(obs.range_min), codec._f32(obs.range_max)
     codec._finite("LaserScan", "angle_min/angle_increment/range_max", angle_min, angle_increment, range_max)
     if angle_increment == 0.0 or not range_max > 0.0:
         raise codec.MessageError(f"LaserScan: angle_increment {angle_increment} and range_max {range_max} must be > 0")

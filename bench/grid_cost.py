@@ -4,17 +4,17 @@
 
 Runs a fixed sample of headless episodes per planner (``arena_eval.cell.CellRunner``, round
 trips on, as the suites run them: ``--wire values``; ``bytes`` is what ``arena_eval.run`` does):
-both maps, a low cell (5 obstacles, 0.1 m/s) and a high
-one (20 obstacles, 0.3 m/s). Every part of the loop is timed by wrapping its call: the local
-planner's compute, the simulator's step, the waypoint generator (needs_plan + update), A*; the
-rest (codec round trips, events, metrics, the loop) is the episode's wall time minus those.
-Prints, per planner, ms per control step by part and seconds per episode, then projects the
-wall hours of the paper's grid (2 maps x 9 cells x 100 episodes per planner) at ``--jobs 2``
-from the mean episode time of the sample (the sample's cells stand for the grid's; the real
-chunks' times are in README). ``--baseline-wire messages`` also runs each planner's sample with the
-round trips through rclpy's message objects (the loop before arena_sim.cdr) in the same process,
-for the ratio of the loop overheads. Last lines: ``RESULT loop_overhead_ms=<n> ms`` (everything but
-the planner, mean over planners) and ``RESULT grid_hours=<n> h`` (all planners sampled).
+both maps, a low cell (5 obstacles, 0.1 m/s) and a high one (20 obstacles, 0.3 m/s). Every part
+of the loop is timed by wrapping its call: the local planner's compute, the simulator's step,
+the waypoint generator (needs_plan + update), A*; the rest (round trips, events, metrics, the
+loop) is the episode's wall time minus those. Prints, per planner, ms per control step by part
+and seconds per episode, then projects the wall hours of the paper's grid (2 maps x 9 cells x
+100 episodes per planner) at ``--jobs 2`` from the mean episode time of the sample (the sample's
+cells stand for the grid's; the real chunks' times are in README). ``--baseline-wire messages``
+also runs each planner's sample with the round trips through rclpy's message objects (the loop
+before arena_sim.cdr) in the same process, for the ratio of the loop overheads. Last lines:
+``RESULT loop_overhead_ms=<n> ms`` (everything but the planner, mean over planners) and
+``RESULT grid_hours=<n> h`` (all planners sampled).
 """
 from __future__ import annotations
 
@@ -88,7 +88,7 @@ def main() -> int:
                          "and print the ratio of the loop overheads")
     args = ap.parse_args()
     planners = [p.strip() for p in args.planners.split(",") if p.strip()]
-    print("| planner | planner ms/step | simulator | waypoint | A* | rest (codec, events, loop) | total ms/step "
+    print("| planner | planner ms/step | simulator | waypoint | A* | rest (round trips, events, loop) | total ms/step "
           "| steps/episode | s/episode | grid hours at --jobs 2 |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     hours, overhead, baseline = 0.0, [], []
