@@ -30,8 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from arena_planners import dwa_compiled as fast
 from arena_planners.base import LocalPlanner, register
-from arena_planners.geometry import project_on_polyline, resample_polyline, scan_points_robot, to_robot_frame
+from arena_planners.geometry import to_robot_frame
 from arena_sim.params import param
 from arena_sim.robot import command_window, limits_array
 from arena_sim.types import Observation
@@ -56,14 +57,6 @@ class DWAParams:
     weight_path: float = param(0.6, 0.0, 100.0, help="weight of the distance from the local plan")
     weight_clearance: float = param(3.0, 0.0, 100.0, help="weight of the obstacle clearance cost")
     weight_speed: float = param(0.2, 0.0, 100.0, help="weight of the speed cost (prefer arcs that cover ground fast)")
-
-
-def _samples(lo: float, hi: float, n: int) -> np.ndarray:
-    """n evenly spaced values in [lo, hi], plus 0 when it lies inside (straight arcs, stopping)."""
-    s = np.linspace(lo, hi, n)
-    if lo < 0.0 < hi:
-        s = np.union1d(s, [0.0])
-    return s
 
 
 def arc_ends(v: np.ndarray, w: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -98,9 +91,12 @@ def arc_geometry(v: np.ndarray, w: np.ndarray, t: float, pts: np.ndarray, contac
     clear, d_end, contact = np.full(n_arcs, np.inf), np.full(n_arcs, np.inf), np.full(n_arcs, np.inf)
     if n_pts == 0:
         return clear, d_end, contact
+    # min(sqrt(a), sqrt(b)) == sqrt(min(a, b)) exactly (sqrt is correctly rounded, so monotone):
+    # the minima are taken over squares and rooted once.
     d_start = np.inf
     for j in range(n_pts):
-        d_start = min(d_start, math.sqrt(pts[j, 0] * pts[j, 0] + pts[j, 1] * pts[j, 1]))
+        d_start = min(d_start, pts[j, 0] * pts[j, 0] + pts[j, 1] * pts[j, 1])
+    d_start = math.sqrt(d_start)
     for i in range(n_arcs):
         vi, wi = v[i], w[i]
         straight = abs(wi) < 1e-9
@@ -111,7 +107,8 @@ def arc_geometry(v: np.ndarray, w: np.ndarray, t: float, pts: np.ndarray, contac
         de = np.inf
         for j in range(n_pts):
             ex, ey = pts[j, 0] - x1, pts[j, 1] - y1
-            de = min(de, math.sqrt(ex * ex + ey * ey))
+            de = min(de, ex * ex + ey * ey)
+        de = math.sqrt(de)
         d_end[i] = de
         near, first = min(de, d_start), np.inf
         if straight:  # the segment 0 -> L along +x (mirrored when driving backwards)
@@ -120,10 +117,13 @@ def arc_geometry(v: np.ndarray, w: np.ndarray, t: float, pts: np.ndarray, contac
             for j in range(n_pts):
                 qx, py = pts[j, 0] * sgn, pts[j, 1]
                 dx = qx - min(max(qx, 0.0), length)
-                near = min(near, math.sqrt(dx * dx + py * py))
-                s_in = qx - math.sqrt(m * m - py * py)  # nan where the line misses the disc
-                if 0.0 <= s_in <= length:
-                    first = min(first, s_in)
+                near = min(near, dx * dx + py * py)
+                chord = m * m - py * py
+                if chord >= 0.0:  # else the line misses the disc (the numpy form's nan)
+                    s_in = qx - math.sqrt(chord)
+                    if 0.0 <= s_in <= length:
+                        first = min(first, s_in)
+            near = math.sqrt(near)
         else:
             r = vi / wi  # signed turning radius; centre (0, r); angle about it grows at rate w
             rho = abs(r)
@@ -178,47 +178,41 @@ class DWAPlanner(LocalPlanner):
         self._reach = max(robot.v_max * self.params.sim_time, 1e-3)
 
     def compute(self, obs: Observation) -> tuple[float, float]:
+        # Compiled loops (dwa_compiled), bit for bit the numpy formulation in dwa_numpy.
         p, robot = self.params, self.robot
         v_lo, v_hi, w_lo, w_hi = command_window(float(obs.velocity[0]), float(obs.velocity[1]), self._lim)
-        vs, ws = _samples(v_lo, v_hi, p.v_samples), _samples(w_lo, w_hi, p.w_samples)
-        v, w = np.repeat(vs, len(ws)), np.tile(ws, len(vs))  # the (v, w) grid, v-major
-        x, y, th = arc_ends(v, w, p.sim_time)
+        v, w = fast.velocity_grid(v_lo, v_hi, p.v_samples, w_lo, w_hi, p.w_samples)  # the (v, w) grid, v-major
 
         # Clearances are capped where they stop mattering (radius + margin + clearance_max);
-        # hits farther than any arc can come within that cap are dropped first.
-        pts = scan_points_robot(obs)
+        # hits farther than any arc can come within that cap are dropped first. Far hits are
+        # thinned (cost), near ones kept exact: a thinned corner can be off by a cell, which
+        # matters only where contact is close.
+        pts = fast.scan_points(obs.scan, obs.angle_min, obs.angle_increment, obs.range_min, obs.range_max)
         margin = self.keep_out
         cap = margin + p.clearance_max
-        r2 = np.einsum("ij,ij->i", pts, pts)
-        keep = r2 <= (float(np.max(np.abs(v))) * p.sim_time + cap) ** 2
-        near, r2 = pts[keep], r2[keep]
+        reach_sq = (float(np.max(np.abs(v))) * p.sim_time + cap) ** 2
+        near_x, near_y, near_r2, outside, inside = fast.split_hits(pts, reach_sq, (margin + EXACT_RANGE) ** 2,
+                                                                   margin * margin, THIN_CELL)
         dmin = d_end = np.full(v.shape, cap)
         contact = np.full(v.shape, np.inf)
         d_now, near_bearing = cap, 0.0
         admissible = np.ones(v.shape, bool)
-        if len(near):
-            i_near = int(np.argmin(r2))
-            d_now = min(float(np.sqrt(r2[i_near])), cap)
-            near_bearing = float(np.arctan2(near[i_near, 1], near[i_near, 0]))
-            # Far hits are thinned (cost), near ones kept exact: a thinned corner can be off by
-            # a cell, which matters only where contact is close.
-            close = r2 <= (margin + EXACT_RANGE) ** 2
-            thin = np.vstack([near[close], thin_points(near[~close], THIN_CELL)])
-            inside = np.einsum("ij,ij->i", thin, thin) < margin * margin
-            dmin, d_end, contact = arc_geometry(v, w, p.sim_time, thin[~inside], margin)
-            if inside.any():
+        if near_r2 < np.inf:
+            d_now = min(float(np.sqrt(near_r2)), cap)
+            near_bearing = float(np.arctan2(near_y, near_x))
+            dmin, d_end, contact = arc_geometry(v, w, p.sim_time, outside, margin)
+            if len(inside):
                 # Inside the margin already (infeasible start): arcs may get at most ESCAPE_SLACK
                 # closer to those hits (never nearer contact than ESCAPE_SLACK / 2), so the
                 # robot can drive out; already in contact, they may not get closer at all.
-                d_in, e_in, _ = arc_geometry(v, w, p.sim_time, thin[inside], margin)
+                d_in, e_in, _ = arc_geometry(v, w, p.sim_time, inside, margin)
                 threshold = min(max(d_now - ESCAPE_SLACK, robot.radius + 0.5 * ESCAPE_SLACK), d_now - 1e-9)
                 admissible &= d_in >= threshold
                 dmin, d_end = np.minimum(dmin, d_in), np.minimum(d_end, e_in)
-            dmin, d_end = np.minimum(dmin, cap), np.minimum(d_end, cap)
+            dmin, d_end = fast.capped(dmin, cap), fast.capped(d_end, cap)
         # Fox et al.'s admissible velocities: the robot must be able to stop before it comes
         # within the margin of a hit, after this control step at the commanded speed.
-        stop = np.abs(v) * robot.control_dt + v * v / (2.0 * robot.acc_v)
-        admissible &= contact >= stop
+        admissible &= fast.admissible_arcs(v, contact, robot.control_dt, robot.acc_v)
         if not admissible.any():
             # Nothing is admissible: brake as hard as the window allows, keeping most clearance.
             best = np.lexsort((np.abs(v), -np.round(dmin, 6)))[0]
@@ -229,43 +223,28 @@ class DWAPlanner(LocalPlanner):
         # Heading is judged at the pose where the robot would stop after one control step at
         # (v, w) and full braking (Fox et al.), not at the arc's end: over sim_time, a fast
         # turn sweeps past a full circle and its end heading would be an alias.
-        dt = robot.control_dt
-        t_stop = dt + np.abs(v) / (2.0 * robot.acc_v)
-        xs, ys, _ = arc_ends(v, w, t_stop)
-        th_stop = w * dt + np.sign(w) * w * w / (2.0 * robot.acc_w)
-        goal = to_robot_frame(obs.subgoal, obs.pose)
-        to_goal = goal[None, :] - np.stack([xs, ys], 1)
-        goal_dist = np.linalg.norm(to_goal, axis=1)
-        bearing = np.arctan2(to_goal[:, 1], to_goal[:, 0]) - th_stop
+        goal = fast.to_robot(np.asarray(obs.subgoal, float).reshape(1, 2), obs.pose)[0]
+        xs, ys, th_stop, to_gx, to_gy, goal_dist = fast.stop_arcs(v, w, robot.control_dt, robot.acc_v, robot.acc_w,
+                                                                  goal[0], goal[1])
+        bearing = np.arctan2(to_gy, to_gx) - th_stop  # numpy's arctan2 (see dwa_compiled)
         heading = np.abs(np.arctan2(np.sin(bearing), np.cos(bearing))) / np.pi
         heading *= np.minimum(goal_dist / self._reach, 1.0)  # the bearing is meaningless at the goal
         # Goal cost: the distance still to go along the local plan (ending at the subgoal) from
         # the arc end's foot on it, not the straight line that would pull through walls.
-        plan = self._plan(obs)
-        plan_r = to_robot_frame(plan, obs.pose)
-        end = np.stack([x, y], 1)
-        d_plan, along = project_on_polyline(end, plan_r)
-        to_go = np.sum(np.linalg.norm(np.diff(plan, axis=0), axis=1)) - along
         # Path cost: the arc end's distance to the local plan, averaged with that of a point
         # ahead of the stop pose (as Nav2's DWB aligns to the path), so turning on the spot
         # towards the plan scores better than staying put; the point draws in near the subgoal.
-        ahead = np.minimum(p.forward_point_distance, goal_dist)
-        nose = np.stack([xs + ahead * np.cos(th_stop), ys + ahead * np.sin(th_stop)], 1)
-        path = 0.5 * (d_plan + project_on_polyline(nose, plan_r)[0])
         # The clearance cost keeps its slope inside the margin, and the arc end's clearance
-        # counts too, so arcs leading out of the margin win there.
-        span = p.safety_margin + p.clearance_max
-        free = 0.5 * (np.clip(dmin - robot.radius, 0.0, span) + np.clip(d_end - robot.radius, 0.0, span))
-        # ... and fades within reach of the subgoal, which would stay out of reach next to a wall
-        # otherwise (admissibility still keeps the margin).
-        near_goal = np.minimum(np.linalg.norm(goal[None, :] - end, axis=1) / self._reach, 1.0)
-        cost = (p.weight_heading * heading
-                + p.weight_goal * to_go / self._reach
-                + p.weight_path * path / self._reach
-                + p.weight_clearance * (1.0 - free / span) * near_goal
-                + p.weight_speed * (1.0 - np.hypot(x, y) / self._reach))
-        cost[~admissible] = np.inf
-        best = int(np.argmin(cost))
+        # counts too, so arcs leading out of the margin win there; it fades within reach of
+        # the subgoal, which would stay out of reach next to a wall otherwise (admissibility
+        # still keeps the margin).
+        plan = self._plan(obs)
+        x, y = fast.arc_end_points(v, w, p.sim_time)
+        best = fast.best_arc(v, w, x, y, xs, ys, th_stop, heading, goal_dist, goal[0], goal[1],
+                             float(np.sum(fast.segment_lengths(plan))),  # numpy's pairwise sum
+                             fast.to_robot(plan, obs.pose), dmin, d_end, admissible, robot.radius, self._reach,
+                             p.safety_margin + p.clearance_max, p.forward_point_distance, p.weight_heading,
+                             p.weight_goal, p.weight_path, p.weight_clearance, p.weight_speed)
         return float(v[best]), float(w[best])
 
     @staticmethod
@@ -275,7 +254,7 @@ class DWAPlanner(LocalPlanner):
         plan = np.asarray(plan, float).reshape(-1, 2)
         if np.linalg.norm(plan[-1] - obs.subgoal) > 1e-6:
             plan = np.vstack([plan, obs.subgoal])
-        return resample_polyline(plan, PLAN_SPACING)
+        return fast.resample(np.ascontiguousarray(plan), PLAN_SPACING)
 
     def _turn_away(self, obs, v, w, admissible, near_bearing) -> tuple[float, float]:
         """Recovery when no admissible arc moves forward (blocked at, or inside, the margin).

@@ -1,14 +1,19 @@
-"""DWA's compiled kernels against the vectorised numpy formulation they replaced, same process.
+"""DWA as shipped (compiled loops) against the numpy formulations it replaced, same process.
 
     .venv/bin/python bench/dwa_kernels.py [--episodes 2] [--repeats 5]
 
 Records the observations DWA meets on office with 10 obstacles at 0.2 m/s (as
-bench/local_planners.py does), then times ``DWAPlanner.compute`` on all of them with the shipped
-compiled ``arc_geometry`` and ``project_on_polyline`` and with the numpy versions below (the code
-as it was before, kept here as the baseline), alternating the two over ``--repeats`` rounds so
-the machine's load hits both alike. Also counts the observations on which the two give the same
-command (exactly). Last lines: ``RESULT dwa_median_ms=<n> ms`` (compiled) and
-``RESULT dwa_kernel_speedup=<x> x`` (median over rounds of numpy median / compiled median).
+bench/local_planners.py does), then times the command on all of them three ways, in turn
+over ``--repeats`` rounds so the machine's load hits all alike:
+
+- ``compiled``: ``DWAPlanner.compute`` as shipped (arena_planners/dwa_compiled.py);
+- ``numpy+kernels``: ``arena_planners.dwa_numpy.compute``, the numpy formulation with the compiled
+  ``arc_geometry`` and ``project_on_polyline`` (the code of commit c58c768);
+- ``numpy``: the same with the numpy versions of those two below (the code before commit ee7d179).
+
+Also counts the observations on which each gives the shipped command (exactly). Last lines:
+``RESULT dwa_median_ms=<n> ms`` (compiled), ``RESULT dwa_speedup_vs_numpy_kernels=<x> x`` and
+``RESULT dwa_speedup_vs_numpy=<x> x`` (median over rounds of the ratio of medians).
 """
 from __future__ import annotations
 
@@ -24,7 +29,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from local_planners import record  # noqa: E402
 
-from arena_planners import dwa  # noqa: E402
+from arena_planners import dwa, dwa_numpy  # noqa: E402
 from arena_planners.base import make_planner  # noqa: E402
 from arena_sim.types import RobotParams  # noqa: E402
 
@@ -89,19 +94,14 @@ def numpy_project_on_polyline(p: np.ndarray, line: np.ndarray) -> tuple[np.ndarr
     return np.sqrt(d2[rows, seg]), start[seg] + s[rows, seg] * np.sqrt(ee[seg])
 
 
-def timed_pass(planner, observations) -> tuple[float, list]:
-    """Median wall ms per compute() call, and the commands."""
-    planner.reset()
+def timed_pass(compute, observations) -> tuple[float, list]:
+    """Median wall ms per ``compute(obs)`` call, and the commands."""
     times, commands = [], []
     for obs in observations:
         t0 = time.perf_counter()
-        commands.append(planner.compute(obs))
+        commands.append(compute(obs))
         times.append(time.perf_counter() - t0)
     return 1e3 * float(np.median(times)), commands
-
-
-def use(kernels) -> None:
-    dwa.arc_geometry, dwa.project_on_polyline = kernels
 
 
 def main() -> None:
@@ -112,30 +112,41 @@ def main() -> None:
     args = ap.parse_args()
     robot = RobotParams.load()
     observations = record(robot, args.episodes, args.episode_s, 10, 1)
-    compiled = (dwa.arc_geometry, dwa.project_on_polyline)
-    baseline = (numpy_arc_geometry, numpy_project_on_polyline)
     planner = make_planner("dwa", robot)
-    use(compiled)
-    timed_pass(planner, observations)  # compiles (or loads the cache)
-    med = {"compiled": [], "numpy": []}
-    same = None
+    kernels = (dwa.arc_geometry, dwa_numpy.project_on_polyline)
+    numpy_kernels = (numpy_arc_geometry, numpy_project_on_polyline)
+
+    def run(name):
+        dwa.arc_geometry, dwa_numpy.project_on_polyline = numpy_kernels if name == "numpy" else kernels
+        planner.reset()
+        try:
+            return timed_pass(planner.compute if name == "compiled" else lambda o: dwa_numpy.compute(planner, o),
+                              observations)
+        finally:
+            dwa.arc_geometry, dwa_numpy.project_on_polyline = kernels
+
+    names = ("compiled", "numpy+kernels", "numpy")
+    for name in names:
+        run(name)  # compiles (or loads the cache)
+    med = {name: [] for name in names}
+    same = {}
     for r in range(args.repeats):
-        order = ("compiled", "numpy") if r % 2 == 0 else ("numpy", "compiled")
         out = {}
-        for name in order:
-            use(compiled if name == "compiled" else baseline)
-            t, out[name] = timed_pass(planner, observations)
+        for name in names[r % 3:] + names[:r % 3]:  # each goes first in turn
+            t, out[name] = run(name)
             med[name].append(t)
-        same = sum(a == b for a, b in zip(out["compiled"], out["numpy"]))
-    use(compiled)
-    ratios = [n / c for n, c in zip(med["numpy"], med["compiled"])]
+        same = {name: sum(a == b for a, b in zip(out[name], out["compiled"])) for name in names[1:]}
     print(f"{len(observations)} observations (office, 10 obstacles); load average {os.getloadavg()[0]:.2f} "
           f"on {os.cpu_count()} CPUs")
-    print(f"same command on {same} of {len(observations)} observations")
+    for name, count in same.items():
+        print(f"{name}: the shipped command on {count} of {len(observations)} observations")
     for name, ts in med.items():
-        print(f"{name:8s} median ms per call: {', '.join(f'{t:.3f}' for t in ts)}")
+        print(f"{name:14s} median ms per call: {', '.join(f'{t:.3f}' for t in ts)}")
+    for name in names[1:]:
+        ratios = [b / c for b, c in zip(med[name], med["compiled"])]
+        key = name.replace("+", "_")
+        print(f"RESULT dwa_speedup_vs_{key}={statistics.median(ratios):.2f} x")
     print(f"RESULT dwa_median_ms={statistics.median(med['compiled']):.3f} ms")
-    print(f"RESULT dwa_kernel_speedup={statistics.median(ratios):.2f} x")
 
 
 if __name__ == "__main__":
