@@ -32,7 +32,7 @@ from numba import njit
 
 from arena_planners import dwa_compiled as fast
 from arena_planners.base import LocalPlanner, register
-from arena_planners.geometry import to_robot_frame
+from arena_planners.geometry import resample_polyline, to_robot_frame
 from arena_sim.params import param
 from arena_sim.robot import command_window, limits_array
 from arena_sim.types import Observation
@@ -254,7 +254,7 @@ class DWAPlanner(LocalPlanner):
         plan = np.asarray(plan, float).reshape(-1, 2)
         if np.linalg.norm(plan[-1] - obs.subgoal) > 1e-6:
             plan = np.vstack([plan, obs.subgoal])
-        return fast.resample(np.ascontiguousarray(plan), PLAN_SPACING)
+        return resample_polyline(plan, PLAN_SPACING)
 
     def _turn_away(self, obs, v, w, admissible, near_bearing) -> tuple[float, float]:
         """Recovery when no admissible arc moves forward (blocked at, or inside, the margin).

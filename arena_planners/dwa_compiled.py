@@ -6,9 +6,8 @@ same arrays) on recorded and random observations. Bit for bit means the same IEE
 in the same order, so each kernel names the numpy expression it evaluates. Where numpy's
 result depends on its own algorithm, the kernel reproduces that algorithm:
 
-- ``np.linspace``: ``i * step + start``, the last sample ``stop``;
+- ``np.linspace``: ``geometry.linspace``;
 - ``np.union1d(s, [0])``: sorted, with equal values once;
-- ``np.interp``: the last knot at or below the query, then numpy's slope formula;
 - ``np.minimum``, ``np.clip``, ``np.argmin``: a nan wins.
 
 numpy's arctan2 is its own SIMD kernel, which differs from libm's atan2 in the last bit on some
@@ -23,7 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
-from arena_planners.geometry import project_on_polyline
+from arena_planners.geometry import linspace, project_on_polyline
 
 
 @njit(cache=True, inline="always")
@@ -40,17 +39,6 @@ def _max(a: float, b: float) -> float:
     if a != a or b != b:
         return a + b
     return a if a > b else b
-
-
-@njit(cache=True)
-def linspace(lo: float, hi: float, n: int) -> np.ndarray:
-    """np.linspace(lo, hi, n) for n >= 2."""
-    out = np.empty(n)
-    step = (hi - lo) / (n - 1)
-    for i in range(n):
-        out[i] = i * step + lo
-    out[n - 1] = hi
-    return out
 
 
 @njit(cache=True)
@@ -174,54 +162,6 @@ def capped(d: np.ndarray, cap: float) -> np.ndarray:
     out = np.empty(d.shape[0])
     for i in range(d.shape[0]):
         out[i] = _min(d[i], cap)
-    return out
-
-
-@njit(cache=True)
-def _interp(q: np.ndarray, s: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """np.interp(q, s, f) for sorted q within [s[0], s[-1]] and non-decreasing s."""
-    out = np.empty(q.shape[0])
-    last = s.shape[0] - 1
-    j = 0
-    for i in range(q.shape[0]):
-        x = q[i]
-        while j < last and s[j + 1] <= x:  # the last knot at or below x (numpy's binary search)
-            j += 1
-        while j > 0 and s[j] > x:
-            j -= 1
-        if j == last or s[j] == x:
-            out[i] = f[j]
-            continue
-        slope = (f[j + 1] - f[j]) / (s[j + 1] - s[j])
-        res = slope * (x - s[j]) + f[j]
-        if res != res:  # numpy: if nan, try from the other end
-            res = slope * (x - s[j + 1]) + f[j + 1]
-            if res != res and f[j] == f[j + 1]:
-                res = f[j]
-        out[i] = res
-    return out
-
-
-@njit(cache=True)
-def resample(line: np.ndarray, spacing: float) -> np.ndarray:
-    """``geometry.resample_polyline(line, spacing)`` for a (N, 2) float64 line."""
-    n = line.shape[0]
-    if n < 2:
-        return line.copy()
-    s = np.empty(n)
-    s[0] = 0.0
-    for k in range(n - 1):
-        dx, dy = line[k + 1, 0] - line[k, 0], line[k + 1, 1] - line[k, 1]
-        s[k + 1] = s[k] + math.sqrt(dx * dx + dy * dy)
-    if s[n - 1] <= spacing:
-        out = np.empty((2, 2))
-        out[0], out[1] = line[0], line[n - 1]
-        return out
-    q = linspace(0.0, s[n - 1], int(np.ceil(s[n - 1] / spacing)) + 1)
-    xs, ys = _interp(q, s, np.ascontiguousarray(line[:, 0])), _interp(q, s, np.ascontiguousarray(line[:, 1]))
-    out = np.empty((q.shape[0], 2))
-    for i in range(q.shape[0]):
-        out[i, 0], out[i, 1] = xs[i], ys[i]
     return out
 
 

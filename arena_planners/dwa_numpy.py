@@ -1,5 +1,5 @@
 """DWA's scoring as vectorised numpy: the reference for the compiled loops ``DWAPlanner.compute``
-runs (arena_planners/dwa_compiled.py).
+runs (arena_planners/dwa_compiled.py), and the numpy form of ``geometry.resample_polyline``.
 
 This is ``DWAPlanner.compute`` as it was before it was compiled (commit c58c768). test_local_dwa
 holds the two to the same command on recorded and random observations, and
@@ -11,9 +11,21 @@ from __future__ import annotations
 import numpy as np
 
 from arena_planners import dwa
-from arena_planners.geometry import project_on_polyline, resample_polyline, scan_points_robot, to_robot_frame
+from arena_planners.geometry import project_on_polyline, scan_points_robot, to_robot_frame
 from arena_sim.robot import command_window
 from arena_sim.types import Observation
+
+
+def resample_polyline(line: np.ndarray, spacing: float) -> np.ndarray:
+    """Points every ``spacing`` metres along ``line`` (N, 2), both ends kept (numpy form)."""
+    line = np.asarray(line, float).reshape(-1, 2)
+    if len(line) < 2:
+        return line
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(line, axis=0), axis=1))])
+    if s[-1] <= spacing:
+        return line[[0, -1]]
+    q = np.linspace(0.0, s[-1], int(np.ceil(s[-1] / spacing)) + 1)
+    return np.stack([np.interp(q, s, line[:, 0]), np.interp(q, s, line[:, 1])], axis=1)
 
 
 def samples(lo: float, hi: float, n: int) -> np.ndarray:

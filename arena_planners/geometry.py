@@ -50,15 +50,71 @@ def project_on_polyline(p: np.ndarray, line: np.ndarray) -> tuple[np.ndarray, np
 
 
 def resample_polyline(line: np.ndarray, spacing: float) -> np.ndarray:
-    """Points every ``spacing`` metres along ``line`` (N, 2), both ends kept."""
+    """Points every ``spacing`` metres along ``line`` (N, 2), both ends kept.
+
+    Compiled; bit for bit the numpy formulation it replaced (np.linspace of the arc lengths,
+    np.interp of each coordinate; test_local_dwa_compiled compares them)."""
     line = np.asarray(line, float).reshape(-1, 2)
     if len(line) < 2:
         return line
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(line, axis=0), axis=1))])
-    if s[-1] <= spacing:
-        return line[[0, -1]]
-    q = np.linspace(0.0, s[-1], int(np.ceil(s[-1] / spacing)) + 1)
-    return np.stack([np.interp(q, s, line[:, 0]), np.interp(q, s, line[:, 1])], axis=1)
+    return _resample(line, float(spacing))
+
+
+@njit(cache=True)
+def linspace(lo: float, hi: float, n: int) -> np.ndarray:
+    """np.linspace(lo, hi, n) for n >= 2, bit for bit: ``i * step + lo``, the last sample ``hi``."""
+    out = np.empty(n)
+    step = (hi - lo) / (n - 1)
+    for i in range(n):
+        out[i] = i * step + lo
+    out[n - 1] = hi
+    return out
+
+
+@njit(cache=True)
+def _interp(q: np.ndarray, s: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """np.interp(q, s, f) for sorted q within [s[0], s[-1]] and non-decreasing s."""
+    out = np.empty(q.shape[0])
+    last = s.shape[0] - 1
+    j = 0
+    for i in range(q.shape[0]):
+        x = q[i]
+        while j < last and s[j + 1] <= x:  # the last knot at or below x (numpy's binary search)
+            j += 1
+        while j > 0 and s[j] > x:
+            j -= 1
+        if j == last or s[j] == x:
+            out[i] = f[j]
+            continue
+        slope = (f[j + 1] - f[j]) / (s[j + 1] - s[j])
+        res = slope * (x - s[j]) + f[j]
+        if res != res:  # numpy: if nan, try from the other end
+            res = slope * (x - s[j + 1]) + f[j + 1]
+            if res != res and f[j] == f[j + 1]:
+                res = f[j]
+        out[i] = res
+    return out
+
+
+@njit(cache=True)
+def _resample(line: np.ndarray, spacing: float) -> np.ndarray:
+    """``resample_polyline`` for a (N, 2) float64 line of N >= 2 points."""
+    n = line.shape[0]
+    s = np.empty(n)
+    s[0] = 0.0
+    for k in range(n - 1):
+        dx, dy = line[k + 1, 0] - line[k, 0], line[k + 1, 1] - line[k, 1]
+        s[k + 1] = s[k] + math.sqrt(dx * dx + dy * dy)
+    if s[n - 1] <= spacing:
+        out = np.empty((2, 2))
+        out[0], out[1] = line[0], line[n - 1]
+        return out
+    q = linspace(0.0, s[n - 1], int(np.ceil(s[n - 1] / spacing)) + 1)
+    xs, ys = _interp(q, s, np.ascontiguousarray(line[:, 0])), _interp(q, s, np.ascontiguousarray(line[:, 1]))
+    out = np.empty((q.shape[0], 2))
+    for i in range(q.shape[0]):
+        out[i, 0], out[i, 1] = xs[i], ys[i]
+    return out
 
 
 def to_robot_frame(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:

@@ -29,10 +29,12 @@ a braking command (``self.failures`` counts them) and the next solve starts from
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from numba import njit
 
 from arena_planners.base import LocalPlanner, register
 from arena_planners.geometry import project_on_polyline, resample_polyline
@@ -72,19 +74,40 @@ def cluster_obstacles(points: np.ndarray, center: np.ndarray, cell: float, max_c
     the ``max_count`` nearest to ``center`` (by distance to the circle's edge), nearest first."""
     if len(points) == 0 or max_count == 0:
         return np.zeros((0, 3))
-    key = np.floor(points / cell).astype(np.int64)
-    _, idx = np.unique(key[:, 0] * 1_000_003 + key[:, 1], return_inverse=True)
-    idx = idx.ravel()
-    n = idx.max() + 1
-    count = np.bincount(idx, minlength=n)
-    cx = np.bincount(idx, points[:, 0], n) / count
-    cy = np.bincount(idx, points[:, 1], n) / count
-    spread = np.hypot(points[:, 0] - cx[idx], points[:, 1] - cy[idx])
-    radius = np.zeros(n)
-    np.maximum.at(radius, idx, spread)
-    edge = np.hypot(cx - center[0], cy - center[1]) - radius
-    order = np.argsort(edge)[:max_count]
+    cx, cy, radius, edge = _cells(np.asarray(points, float), float(center[0]), float(center[1]), float(cell))
+    order = np.argsort(edge)[:max_count]  # numpy's sort: equal edges keep numpy's order
     return np.stack([cx[order], cy[order], radius[order]], axis=1)
+
+
+@njit(cache=True)
+def _cells(points: np.ndarray, cx0: float, cy0: float, cell: float):
+    """Per occupied cell, in the order of its key (np.unique's): the mean of its points, the
+    largest distance of a point from that mean, and the circle's edge distance from (cx0, cy0).
+
+    Compiled, bit for bit the numpy formulation it replaced (np.unique's inverse, np.bincount's
+    sums in point order, np.maximum.at; test_local_mpc compares them)."""
+    m = points.shape[0]
+    key = np.empty(m, np.int64)
+    for i in range(m):
+        key[i] = np.int64(np.floor(points[i, 0] / cell)) * 1_000_003 + np.int64(np.floor(points[i, 1] / cell))
+    uniq = np.unique(key)
+    idx = np.searchsorted(uniq, key)
+    n = uniq.shape[0]
+    count, sx, sy = np.zeros(n), np.zeros(n), np.zeros(n)
+    for i in range(m):
+        count[idx[i]] += 1.0
+        sx[idx[i]] += points[i, 0]
+        sy[idx[i]] += points[i, 1]
+    cx, cy = sx / count, sy / count
+    radius = np.zeros(n)
+    for i in range(m):
+        spread, r = math.hypot(points[i, 0] - cx[idx[i]], points[i, 1] - cy[idx[i]]), radius[idx[i]]
+        if r == r and not spread <= r:  # np.maximum: a nan wins
+            radius[idx[i]] = spread
+    edge = np.empty(n)
+    for k in range(n):
+        edge[k] = math.hypot(cx[k] - cx0, cy[k] - cy0) - radius[k]
+    return cx, cy, radius, edge
 
 
 def plan_reference(plan: np.ndarray, xy: np.ndarray, spacing: float, n: int, heading: float) -> np.ndarray:

@@ -1,5 +1,6 @@
-"""DWA's compiled loops (arena_planners/dwa_compiled.py) against the numpy formulation they
-replaced (arena_planners/dwa_numpy.py): the same command, bit for bit, and the same arrays."""
+"""DWA's compiled loops (arena_planners/dwa_compiled.py, and geometry.resample_polyline, which
+MPC and TEB share) against the numpy formulation they replaced (arena_planners/dwa_numpy.py):
+the same command, bit for bit, and the same arrays."""
 from __future__ import annotations
 
 import numpy as np
@@ -100,7 +101,7 @@ def test_geometry_kernels_match_numpy():
         if len(line) > 3:
             line[2] = line[1]
         spacing = float(rng.choice([0.05, 0.1, 0.5, 5.0]))
-        assert same(fast.resample(line, spacing), resample_polyline(line, spacing))
+        assert same(resample_polyline(line, spacing), dwa_numpy.resample_polyline(line, spacing))
         assert np.sum(fast.segment_lengths(line)) == np.sum(np.linalg.norm(np.diff(line, axis=0), axis=1))
         assert same(fast.to_robot(line, obs.pose), to_robot_frame(line, obs.pose))
         v, w = rng.uniform(-0.3, 0.3, 50), rng.uniform(-2.7, 2.7, 50)

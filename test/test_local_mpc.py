@@ -37,6 +37,35 @@ def test_circles_are_bounded_nearest_first_and_cover_every_hit():
     assert np.all(np.diff(edge) >= 0) and edge[-1] <= np.sort(all_edge)[4] + 1e-12
 
 
+def numpy_cluster_obstacles(points, center, cell, max_count):
+    """mpc.cluster_obstacles as it was before it was compiled (commit f4df7b2)."""
+    if len(points) == 0 or max_count == 0:
+        return np.zeros((0, 3))
+    key = np.floor(points / cell).astype(np.int64)
+    _, idx = np.unique(key[:, 0] * 1_000_003 + key[:, 1], return_inverse=True)
+    idx = idx.ravel()
+    n = idx.max() + 1
+    count = np.bincount(idx, minlength=n)
+    cx = np.bincount(idx, points[:, 0], n) / count
+    cy = np.bincount(idx, points[:, 1], n) / count
+    spread = np.hypot(points[:, 0] - cx[idx], points[:, 1] - cy[idx])
+    radius = np.zeros(n)
+    np.maximum.at(radius, idx, spread)
+    edge = np.hypot(cx - center[0], cy - center[1]) - radius
+    order = np.argsort(edge)[:max_count]
+    return np.stack([cx[order], cy[order], radius[order]], axis=1)
+
+
+def test_circles_are_the_numpy_formulation_bit_for_bit():
+    rng = np.random.default_rng(2)
+    for _ in range(300):
+        pts = rng.uniform(-3, 3, size=(int(rng.integers(0, 300)), 2))
+        if len(pts) > 4:
+            pts[1] = pts[0]  # a repeated hit
+        center, cell, k = rng.uniform(-1, 1, 2), float(rng.choice([0.05, 0.2, 1.0])), int(rng.integers(0, 12))
+        assert np.array_equal(mpc.cluster_obstacles(pts, center, cell, k), numpy_cluster_obstacles(pts, center, cell, k))
+
+
 def test_obstacle_circles_come_from_the_scan_inflated_by_robot_and_margin(planner):
     obs = corridor_obs()
     circles = planner.obstacle_circles(obs)
