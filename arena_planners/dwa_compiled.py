@@ -1,10 +1,10 @@
 """DWA's per-call arithmetic as compiled loops, bit for bit the numpy formulation it replaced.
 
 ``DWAPlanner.compute`` calls these; ``arena_planners/dwa_numpy.py`` keeps the vectorised numpy
-formulation as the reference, and test_local_dwa holds the two to the same command (and the
-same arrays) on recorded and random observations. Bit for bit means the same IEEE operations
-in the same order, so each kernel names the numpy expression it evaluates. Where numpy's
-result depends on its own algorithm, the kernel reproduces that algorithm:
+formulation as the reference, and test_local_dwa_compiled holds the two to the same command
+(and the same arrays) on recorded and random observations. Bit for bit means the same IEEE
+operations in the same order, so each kernel names the numpy expression it evaluates. Where
+numpy's result depends on its own algorithm, the kernel reproduces that algorithm:
 
 - ``np.linspace``: ``geometry.linspace``;
 - ``np.union1d(s, [0])``: sorted, with equal values once;
@@ -12,8 +12,9 @@ result depends on its own algorithm, the kernel reproduces that algorithm:
 
 numpy's arctan2 is its own SIMD kernel, which differs from libm's atan2 in the last bit on some
 inputs; the bearings therefore stay numpy calls in ``DWAPlanner.compute``. sin, cos, sqrt and
-hypot agree with numpy's (the tests check it). The point: DWA ran at 0.95 ms per step inside
-the lockstep graph, most of it numpy's per-call overhead on arrays of 150 elements.
+hypot agree with numpy's (on 2 million random inputs here; the kernel tests hold each result).
+The point: DWA took 0.95 ms per step inside the lockstep graph, most of it numpy's per-call
+overhead on arrays of 150 elements.
 """
 from __future__ import annotations
 
