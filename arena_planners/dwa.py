@@ -32,7 +32,7 @@ from numba import njit
 
 from arena_planners import dwa_compiled as fast
 from arena_planners.base import LocalPlanner, register
-from arena_planners.geometry import resample_polyline, to_robot_frame
+from arena_planners.geometry import resample_polyline, scan_points_robot, segment_lengths, to_robot_frame
 from arena_sim.params import param
 from arena_sim.robot import command_window, limits_array
 from arena_sim.types import Observation
@@ -100,10 +100,7 @@ def arc_geometry(v: np.ndarray, w: np.ndarray, t: float, pts: np.ndarray, contac
     for i in range(n_arcs):
         vi, wi = v[i], w[i]
         straight = abs(wi) < 1e-9
-        if straight:
-            x1, y1 = vi * t, 0.0
-        else:
-            x1, y1 = vi * math.sin(wi * t) / wi, vi * (1.0 - math.cos(wi * t)) / wi
+        x1, y1 = fast.arc_end(vi, wi, t)
         de = np.inf
         for j in range(n_pts):
             ex, ey = pts[j, 0] - x1, pts[j, 1] - y1
@@ -152,19 +149,6 @@ def arc_geometry(v: np.ndarray, w: np.ndarray, t: float, pts: np.ndarray, contac
     return clear, d_end, contact
 
 
-def thin_points(pts: np.ndarray, cell: float) -> np.ndarray:
-    """One point per ``cell``-sized square (the first in scan order).
-
-    Distances to a surface sampled every ``cell`` metres change by about cell^2 / (8 d),
-    under a millimetre at the robot radius for 5 cm, while the point count drops several-fold.
-    """
-    if len(pts) < 2:
-        return pts
-    key = np.floor(pts / cell).astype(np.int64)
-    _, first = np.unique(key[:, 0] * 1_000_003 + key[:, 1], return_index=True)
-    return pts[np.sort(first)]
-
-
 @register("dwa")
 class DWAPlanner(LocalPlanner):
     """Sampling-based DWA; see the module docstring. Commands stay inside the dynamic window."""
@@ -187,7 +171,7 @@ class DWAPlanner(LocalPlanner):
         # hits farther than any arc can come within that cap are dropped first. Far hits are
         # thinned (cost), near ones kept exact: a thinned corner can be off by a cell, which
         # matters only where contact is close.
-        pts = fast.scan_points(obs.scan, obs.angle_min, obs.angle_increment, obs.range_min, obs.range_max)
+        pts = scan_points_robot(obs)
         margin = self.keep_out
         cap = margin + p.clearance_max
         reach_sq = (float(np.max(np.abs(v))) * p.sim_time + cap) ** 2
@@ -209,7 +193,7 @@ class DWAPlanner(LocalPlanner):
                 threshold = min(max(d_now - ESCAPE_SLACK, robot.radius + 0.5 * ESCAPE_SLACK), d_now - 1e-9)
                 admissible &= d_in >= threshold
                 dmin, d_end = np.minimum(dmin, d_in), np.minimum(d_end, e_in)
-            dmin, d_end = fast.capped(dmin, cap), fast.capped(d_end, cap)
+            dmin, d_end = np.minimum(dmin, cap), np.minimum(d_end, cap)
         # Fox et al.'s admissible velocities: the robot must be able to stop before it comes
         # within the margin of a hit, after this control step at the commanded speed.
         admissible &= fast.admissible_arcs(v, contact, robot.control_dt, robot.acc_v)
@@ -241,7 +225,7 @@ class DWAPlanner(LocalPlanner):
         plan = self._plan(obs)
         x, y = fast.arc_end_points(v, w, p.sim_time)
         best = fast.best_arc(v, w, x, y, xs, ys, th_stop, heading, goal_dist, goal[0], goal[1],
-                             float(np.sum(fast.segment_lengths(plan))),  # numpy's pairwise sum
+                             float(np.sum(segment_lengths(plan))),  # numpy's pairwise sum
                              fast.to_robot(plan, obs.pose), dmin, d_end, admissible, robot.radius, self._reach,
                              p.safety_margin + p.clearance_max, p.forward_point_distance, p.weight_heading,
                              p.weight_goal, p.weight_path, p.weight_clearance, p.weight_speed)

@@ -23,7 +23,7 @@ import math
 import numpy as np
 from numba import njit
 
-from arena_planners.geometry import linspace, project_on_polyline
+from arena_planners.geometry import cell_key, linspace, project_on_polyline
 
 
 @njit(cache=True, inline="always")
@@ -93,27 +93,14 @@ def arc_end_points(v: np.ndarray, w: np.ndarray, t: float):
 
 
 @njit(cache=True)
-def scan_points(scan: np.ndarray, angle_min: float, angle_increment: float, range_min: float,
-                range_max: float) -> np.ndarray:
-    """``geometry.scan_points_robot``: the finite hits within the range limits, robot frame (M, 2)."""
-    out = np.empty((scan.shape[0], 2))
-    m = 0
-    for i in range(scan.shape[0]):
-        r = np.float64(scan[i])
-        if math.isfinite(r) and r <= range_max and r >= range_min:
-            a = angle_min + angle_increment * i
-            out[m, 0], out[m, 1] = r * math.cos(a), r * math.sin(a)
-            m += 1
-    return out[:m]
-
-
-@njit(cache=True)
 def split_hits(pts: np.ndarray, reach_sq: float, exact_sq: float, margin_sq: float, cell: float):
     """The hits DWA checks arcs against (``dwa_numpy`` lines ``near`` .. ``inside``).
 
     Hits with x^2 + y^2 <= reach_sq are kept; of them, those with x^2 + y^2 <= exact_sq stay
     exact and the rest are thinned to the first (in scan order) of each ``cell`` square
-    (``dwa.thin_points``). Returns the kept hits' nearest (x, y, squared range; squared range
+    (``dwa_numpy.thin_points``): distances to a surface sampled every ``cell`` metres change by
+    about cell^2 / (8 d), under a millimetre at the robot radius for 5 cm, while the point count
+    drops several-fold. Returns the kept hits' nearest (x, y, squared range; squared range
     inf when none is kept), and the checked hits split into those outside the margin and
     those inside it (x^2 + y^2 < margin_sq).
     """
@@ -135,7 +122,7 @@ def split_hits(pts: np.ndarray, reach_sq: float, exact_sq: float, margin_sq: flo
     seen = set()
     for i in range(n):
         if r2[i] <= reach_sq and not r2[i] <= exact_sq:
-            key = np.int64(np.floor(pts[i, 0] / cell)) * 1_000_003 + np.int64(np.floor(pts[i, 1] / cell))
+            key = cell_key(pts[i, 0], pts[i, 1], cell)
             if key not in seen:
                 seen.add(key)
                 checked[m] = pts[i]
@@ -155,25 +142,6 @@ def split_hits(pts: np.ndarray, reach_sq: float, exact_sq: float, margin_sq: flo
             outside_pts[a] = checked[i]
             a += 1
     return near_x, near_y, near_r2, outside_pts, inside_pts
-
-
-@njit(cache=True)
-def capped(d: np.ndarray, cap: float) -> np.ndarray:
-    """np.minimum(d, cap)."""
-    out = np.empty(d.shape[0])
-    for i in range(d.shape[0]):
-        out[i] = _min(d[i], cap)
-    return out
-
-
-@njit(cache=True)
-def segment_lengths(plan: np.ndarray) -> np.ndarray:
-    """np.linalg.norm(np.diff(plan, axis=0), axis=1) (numpy sums them: its pairwise summation)."""
-    seg = np.empty(max(plan.shape[0] - 1, 0))
-    for k in range(seg.shape[0]):
-        dx, dy = plan[k + 1, 0] - plan[k, 0], plan[k + 1, 1] - plan[k, 1]
-        seg[k] = math.sqrt(dx * dx + dy * dy)
-    return seg
 
 
 @njit(cache=True)

@@ -1,5 +1,6 @@
 """DWA's scoring as vectorised numpy: the reference for the compiled loops ``DWAPlanner.compute``
-runs (arena_planners/dwa_compiled.py), and the numpy form of ``geometry.resample_polyline``.
+runs (arena_planners/dwa_compiled.py), and the numpy forms of ``geometry.resample_polyline`` and
+``geometry.scan_points_robot``.
 
 This is ``DWAPlanner.compute`` as it was before it was compiled (commit c58c768). test_local_dwa
 holds the two to the same command on recorded and random observations, and
@@ -11,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from arena_planners import dwa
-from arena_planners.geometry import project_on_polyline, scan_points_robot, to_robot_frame
+from arena_planners.geometry import project_on_polyline, to_robot_frame
 from arena_sim.robot import command_window
 from arena_sim.types import Observation
 
@@ -26,6 +27,23 @@ def resample_polyline(line: np.ndarray, spacing: float) -> np.ndarray:
         return line[[0, -1]]
     q = np.linspace(0.0, s[-1], int(np.ceil(s[-1] / spacing)) + 1)
     return np.stack([np.interp(q, s, line[:, 0]), np.interp(q, s, line[:, 1])], axis=1)
+
+
+def scan_points_robot(obs: Observation) -> np.ndarray:
+    """Finite scan hits within the range limits, in the robot frame (M, 2) (numpy form)."""
+    r = obs.scan.astype(np.float64)
+    ang = obs.angle_min + obs.angle_increment * np.arange(r.size)
+    ok = np.isfinite(r) & (r <= obs.range_max) & (r >= obs.range_min)
+    return np.stack([r[ok] * np.cos(ang[ok]), r[ok] * np.sin(ang[ok])], axis=1)
+
+
+def thin_points(pts: np.ndarray, cell: float) -> np.ndarray:
+    """One point per ``cell``-sized square (the first in scan order)."""
+    if len(pts) < 2:
+        return pts
+    key = np.floor(pts / cell).astype(np.int64)
+    _, first = np.unique(key[:, 0] * 1_000_003 + key[:, 1], return_index=True)
+    return pts[np.sort(first)]
 
 
 def samples(lo: float, hi: float, n: int) -> np.ndarray:
@@ -69,7 +87,7 @@ def compute(planner: dwa.DWAPlanner, obs: Observation) -> tuple[float, float]:
         d_now = min(float(np.sqrt(r2[i_near])), cap)
         near_bearing = float(np.arctan2(near[i_near, 1], near[i_near, 0]))
         close = r2 <= (margin + dwa.EXACT_RANGE) ** 2
-        thin = np.vstack([near[close], dwa.thin_points(near[~close], dwa.THIN_CELL)])
+        thin = np.vstack([near[close], thin_points(near[~close], dwa.THIN_CELL)])
         inside = np.einsum("ij,ij->i", thin, thin) < margin * margin
         dmin, d_end, contact = dwa.arc_geometry(v, w, p.sim_time, thin[~inside], margin)
         if inside.any():

@@ -100,11 +100,11 @@ def _interp(q: np.ndarray, s: np.ndarray, f: np.ndarray) -> np.ndarray:
 def _resample(line: np.ndarray, spacing: float) -> np.ndarray:
     """``resample_polyline`` for a (N, 2) float64 line of N >= 2 points."""
     n = line.shape[0]
+    seg = segment_lengths(line)
     s = np.empty(n)
     s[0] = 0.0
-    for k in range(n - 1):
-        dx, dy = line[k + 1, 0] - line[k, 0], line[k + 1, 1] - line[k, 1]
-        s[k + 1] = s[k] + math.sqrt(dx * dx + dy * dy)
+    for k in range(n - 1):  # np.cumsum: in order
+        s[k + 1] = s[k] + seg[k]
     if s[n - 1] <= spacing:
         out = np.empty((2, 2))
         out[0], out[1] = line[0], line[n - 1]
@@ -125,8 +125,37 @@ def to_robot_frame(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
 
 
 def scan_points_robot(obs: Observation) -> np.ndarray:
-    """Finite scan hits in the robot frame (M, 2)."""
-    r = obs.scan.astype(np.float64)
-    ang = obs.angle_min + obs.angle_increment * np.arange(r.size)
-    ok = np.isfinite(r) & (r <= obs.range_max) & (r >= obs.range_min)
-    return np.stack([r[ok] * np.cos(ang[ok]), r[ok] * np.sin(ang[ok])], axis=1)
+    """Finite scan hits within the range limits, in the robot frame (M, 2).
+
+    Compiled; bit for bit the numpy formulation it replaced (arena_planners/dwa_numpy.py)."""
+    return _scan_points(obs.scan, obs.angle_min, obs.angle_increment, obs.range_min, obs.range_max)
+
+
+@njit(cache=True)
+def _scan_points(scan: np.ndarray, angle_min: float, angle_increment: float, range_min: float,
+                 range_max: float) -> np.ndarray:
+    out = np.empty((scan.shape[0], 2))
+    m = 0
+    for i in range(scan.shape[0]):
+        r = np.float64(scan[i])
+        if math.isfinite(r) and r <= range_max and r >= range_min:
+            a = angle_min + angle_increment * i
+            out[m, 0], out[m, 1] = r * math.cos(a), r * math.sin(a)
+            m += 1
+    return out[:m]
+
+
+@njit(cache=True)
+def segment_lengths(line: np.ndarray) -> np.ndarray:
+    """np.linalg.norm(np.diff(line, axis=0), axis=1) for a (N, 2) line, bit for bit."""
+    seg = np.empty(max(line.shape[0] - 1, 0))
+    for k in range(seg.shape[0]):
+        dx, dy = line[k + 1, 0] - line[k, 0], line[k + 1, 1] - line[k, 1]
+        seg[k] = math.sqrt(dx * dx + dy * dy)
+    return seg
+
+
+@njit(cache=True, inline="always")
+def cell_key(x: float, y: float, cell: float) -> int:
+    """One integer per ``cell``-sized square (DWA thins scan hits by it, MPC clusters them)."""
+    return np.int64(np.floor(x / cell)) * 1_000_003 + np.int64(np.floor(y / cell))

@@ -37,7 +37,7 @@ import numpy as np
 from numba import njit
 
 from arena_planners.base import LocalPlanner, register
-from arena_planners.geometry import project_on_polyline, resample_polyline
+from arena_planners.geometry import cell_key, project_on_polyline, resample_polyline
 from arena_sim.params import param
 from arena_sim.robot import clip_command, limits_array
 from arena_sim.types import Observation
@@ -89,7 +89,7 @@ def _cells(points: np.ndarray, cx0: float, cy0: float, cell: float):
     m = points.shape[0]
     key = np.empty(m, np.int64)
     for i in range(m):
-        key[i] = np.int64(np.floor(points[i, 0] / cell)) * 1_000_003 + np.int64(np.floor(points[i, 1] / cell))
+        key[i] = cell_key(points[i, 0], points[i, 1], cell)
     uniq = np.unique(key)
     idx = np.searchsorted(uniq, key)
     n = uniq.shape[0]

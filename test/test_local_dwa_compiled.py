@@ -10,7 +10,7 @@ from arena_eval.episode import run_episode
 from arena_planners import dwa, dwa_numpy
 from arena_planners import dwa_compiled as fast
 from arena_planners.astar import AStarParams, AStarPlanner
-from arena_planners.geometry import resample_polyline, scan_points_robot, to_robot_frame
+from arena_planners.geometry import resample_polyline, scan_points_robot, segment_lengths, to_robot_frame
 from arena_sim.scenario import resolve_scenario
 from arena_sim.simulation import SimParams, Simulation
 from arena_sim.types import Observation, RobotParams
@@ -95,14 +95,13 @@ def test_geometry_kernels_match_numpy():
     rng = np.random.default_rng(5)
     for _ in range(300):
         obs = random_observation(rng)
-        assert same(fast.scan_points(obs.scan, obs.angle_min, obs.angle_increment, obs.range_min, obs.range_max),
-                    scan_points_robot(obs))
+        assert same(scan_points_robot(obs), dwa_numpy.scan_points_robot(obs))
         line = rng.normal(0, 1, (int(rng.integers(1, 40)), 2))
         if len(line) > 3:
             line[2] = line[1]
         spacing = float(rng.choice([0.05, 0.1, 0.5, 5.0]))
         assert same(resample_polyline(line, spacing), dwa_numpy.resample_polyline(line, spacing))
-        assert np.sum(fast.segment_lengths(line)) == np.sum(np.linalg.norm(np.diff(line, axis=0), axis=1))
+        assert same(segment_lengths(line), np.linalg.norm(np.diff(line, axis=0), axis=1))
         assert same(fast.to_robot(line, obs.pose), to_robot_frame(line, obs.pose))
         v, w = rng.uniform(-0.3, 0.3, 50), rng.uniform(-2.7, 2.7, 50)
         w[:5] = 0.0
@@ -125,6 +124,6 @@ def test_split_hits_matches_numpy():
         i = int(np.argmin(r2))
         assert (near_x, near_y, near_r2) == (near[i, 0], near[i, 1], r2[i])
         close = r2 <= exact_sq
-        thin = np.vstack([near[close], dwa.thin_points(near[~close], 0.08)])
+        thin = np.vstack([near[close], dwa_numpy.thin_points(near[~close], 0.08)])
         in_margin = np.einsum("ij,ij->i", thin, thin) < margin_sq
         assert same(outside, thin[~in_margin]) and same(inside, thin[in_margin])
